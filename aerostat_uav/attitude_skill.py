@@ -35,9 +35,13 @@ The variants (:data:`VARIANTS`, in the page's order):
 * the *all* model and its Kalman row with the disturbance forecast reverting to its slow mean
   (``disturbance_forecast``: a Gauss–Markov disturbance, its correlation time and memory chosen
   on the fit flight's in-sample skill), instead of held;
-* two references, no forecasts (:data:`REFERENCES`): the *all* model fitted on the flight scored
-  itself (in sample), and the *all* model given each window's own mean disturbance (which reads
-  the window).
+* the *all* model with each window's start vertical speed from the altitude and the logged
+  accelerometer (``vertical_speed``; the filter's variances chosen on the fit flight's in-sample
+  altitude skill), :data:`ALL_ACCEL`;
+* references, no forecasts (:data:`REFERENCES`): the *all* model with the start vertical speed
+  from a motion capture where the scored log has one (:data:`MOCAP_START`), the *all* model
+  fitted on the flight scored itself (in sample), and the *all* model given each window's own
+  mean disturbance (which reads the window).
 """
 
 from __future__ import annotations
@@ -51,12 +55,14 @@ from . import disturbance_forecast as dfc
 from . import moment_observer as mo
 from . import presets, trim_calibration
 from . import state_estimator as se
-from .fitting import BASELINE_STAGES, LogSeries, apply_parameters, fit, measured_windows, score, window_starts
+from . import vertical_speed as vs
+from .fitting import (BASELINE_STAGES, LogSeries, apply_parameters, fit, measured_windows, prepare, score,
+                      window_starts)
 from .fitting.series import last_sample_index
 from .skill import HORIZONS_S, TRIM_PARAMETERS
 
 __all__ = ["DIFFERENTIAL_LAG_S", "VARIANTS", "TARGETS", "KALMAN_ROWS", "ALL", "ALL_KALMAN", "LIKELIHOOD_ONLY",
-           "NO_GYRO", "KALMAN_PROBES", "REVERTING", "REVERTING_KALMAN", "IN_SAMPLE", "WINDOW_MEAN", "REFERENCES", "differential_lag", "with_gyro_rates", "residual_correlations", "study"]
+           "NO_GYRO", "KALMAN_PROBES", "REVERTING", "REVERTING_KALMAN", "IN_SAMPLE", "WINDOW_MEAN", "REFERENCES", "ALL_ACCEL", "MOCAP_START", "mocap_vertical_speed", "differential_lag", "with_gyro_rates", "residual_correlations", "study"]
 
 #: Time constant of the differential-lag probe [s]: within the 0.03-0.1 s that the 1.5-6 Hz
 #: phase of docs/attitude-residual.md §1 would allow.
@@ -84,6 +90,8 @@ VARIANTS = ("baseline", "rotor_asymmetry carried", "baseline + segment trim", "o
             "Kalman + rate_damping + flapping, likelihood-tuned q_d",
             "Kalman + rate_damping + flapping, angles only (gyro not fused)",
             "all, reverting disturbance", "all, Kalman start state + reverting disturbance",
+            "all, accelerometer-aided start vertical speed",
+            "reference: all, start vertical speed from the motion capture",
             "reference: all, fitted on the flight scored (in sample)",
             "reference: all, each window's own mean disturbance (reads the window)")
 ALL = "all: observer (vertical too) + climb_inflow + rate_damping + flapping"
@@ -99,7 +107,15 @@ REVERTING, REVERTING_KALMAN = "all, reverting disturbance", "all, Kalman start s
 #: The first is fitted on the flight scored (its rows say ``fitted_on`` = that flight, and sit in
 #: the table of the pair that scores it); the second reads each window's own disturbance.
 IN_SAMPLE, WINDOW_MEAN = VARIANTS[-2], VARIANTS[-1]
-REFERENCES = (IN_SAMPLE, WINDOW_MEAN)
+#: The *all* model with each window's start vertical speed from the altitude and the logged
+#: accelerometer (``vertical_speed``), its filter's variances chosen on the fit flight.
+ALL_ACCEL = "all, accelerometer-aided start vertical speed"
+#: A reference where the scored log has a motion capture (TU Delft): the *all* model with the
+#: start vertical speed from the tracker's altitude (trailing slope), scored as every row on
+#: the navdata altitude. An external sensor, no onboard forecast: it shows what the start
+#: vertical speed is worth.
+MOCAP_START = "reference: all, start vertical speed from the motion capture"
+REFERENCES = (MOCAP_START, IN_SAMPLE, WINDOW_MEAN)
 #: Rows that show what one choice of the filter changes: no candidates for a target's best.
 KALMAN_PROBES = (LIKELIHOOD_ONLY, NO_GYRO)
 #: Kalman row → (the observer row whose vehicle and vertical setting it takes, vertical?).
@@ -213,12 +229,27 @@ def residual_correlations(vehicle, s: LogSeries, valid, horizon_s: float = 0.5, 
 
 
 
+def mocap_vertical_speed(s: LogSeries, log) -> LogSeries | None:
+    """``s`` (causal) with its vertical speed from the log's motion-capture altitude
+    (``altitude_opti_m``, the TU Delft OptiTrack) by the same trailing slope, or None without one.
+    The altitude itself stays the navdata's: only the start vertical speed changes."""
+    if "altitude_opti_m" not in log.data or not np.isfinite(log.data["altitude_opti_m"].to_numpy(float)).any():
+        return None
+    tracked = dataclasses.replace(log, data=log.data.assign(altitude_m=log.data["altitude_opti_m"]))
+    vz = prepare(tracked, rate_hz=round(1.0 / s.dt, 9), name=s.name, causal=s.causal).vz
+    if vz.shape != s.vz.shape:
+        raise ValueError(f"{s.name}: the motion-capture series has {vz.size} samples, the log's {s.vz.size}")
+    return dataclasses.replace(s, vz=np.where(np.isfinite(vz), vz, s.vz))
+
+
 def _pair_rows(k, o, s_o, series, baselines, preset, segments, fits, flight_fits, logs, every_of,
-               kalman=None, reversions=None, references=False) -> list[dict]:
+               kalman=None, reversions=None, references=False, vertical_start=None) -> list[dict]:
     """The rows of every variant fitted on ``k``, scored on ``s_o`` (flight ``o``, segment excluded);
     ``every_of``: flight → its *all* vehicle; the Kalman rows with ``kalman``: (k, observer row) →
     the ``FilterNoise`` tuned on ``k``; the reverting rows with ``reversions``: (k, row) → the
-    ``disturbance_forecast.Reversion`` chosen on ``k``; the :data:`REFERENCES` with ``references``.
+    ``disturbance_forecast.Reversion`` chosen on ``k``; the :data:`REFERENCES` with ``references``;
+    :data:`ALL_ACCEL` with ``vertical_start``: ``(noise, s_full)``, the ``vertical_speed.VerticalNoise``
+    chosen on ``k`` and the scored flight's whole causal series (the filter runs from take-off).
     Returns the rows and the *all* model's filter estimate on ``s_o`` (None without ``kalman``)."""
     rows, est_all = [], None
     every = every_of[k]
@@ -261,7 +292,16 @@ def _pair_rows(k, o, s_o, series, baselines, preset, segments, fits, flight_fits
         if (k, REVERTING_KALMAN) in reversions:
             rows += _rows(REVERTING_KALMAN, k, every, s_o, valid, kalman=est_all,
                           reversion=reversions[(k, REVERTING_KALMAN)])
-    if references:  # the scored flight's own all-model (in sample); each window's own disturbance
+    if vertical_start is not None:
+        noise, s_full = vertical_start
+        s_acc = vs.with_accelerometer_vz(s_full, logs[o], noise, valid)
+        if s_acc is not None:
+            rows += _rows(ALL_ACCEL, k, every, trim_calibration.excluding(s_acc, segments[o]), valid,
+                          observed=True, vertical=True)
+    if references:  # the motion capture's start speed; the scored flight's own all-model; each window's own disturbance
+        s_mocap = mocap_vertical_speed(s_o, logs[o]) if s_o.causal else None
+        if s_mocap is not None:
+            rows += _rows(MOCAP_START, k, every, s_mocap, valid, observed=True, vertical=True)
         rows += _rows(IN_SAMPLE, o, every_of[o], s_o, valid, observed=True, vertical=True, pair=k)
         rows += _rows(WINDOW_MEAN, k, every, s_o, valid, window_mean=True)
     return rows, est_all
@@ -296,7 +336,9 @@ def study(series: dict, baselines: dict, logs: dict, preset, scored: dict | None
     *all* model started from the filter; ``"reversions"``: (key, reverting row) → the
     ``disturbance_forecast.Reversion`` chosen on that fit flight, ``"reversion_grids"`` its grid;
     ``"persistence"``: (fit key, scored key) → ``disturbance_forecast.persistence`` of the *all*
-    model at 0.5 s on the scored windows.
+    model at 0.5 s on the scored windows; ``"vertical_noise"``: fit key → the
+    ``vertical_speed.VerticalNoise`` of :data:`ALL_ACCEL`, chosen on that flight's causal series
+    (``vertical_speed.tune_noise``), and ``"vertical_grids"`` its grid with each point's skill.
     """
     segments = {k: trim_calibration.calibration_segment(s) for k, s in series.items()}
     causal_full = {k: s for k, s in (scored or {}).items() if s.causal}
@@ -307,7 +349,7 @@ def study(series: dict, baselines: dict, logs: dict, preset, scored: dict | None
     flight_preset = presets.get("ardrone2_flight")
     flight_fits = {k: fit(s, flight_preset, None, horizon_s=0.5) for k, s in series.items()}
     fits, rows, rows_centred, residual, kalman, residual_kalman = {}, [], [], {}, {}, {}
-    every_of, reversions, reversion_grids = {}, {}, {}
+    every_of, reversions, reversion_grids, vertical_noise, vertical_grids = {}, {}, {}, {}, {}
     # The same rows on the centred series too (same fits, same windows): what the look-ahead was worth.
     centred = ({k: trim_calibration.excluding(s, segments[k]) for k, s in series.items()}
                if compare_centred else None)
@@ -335,6 +377,10 @@ def study(series: dict, baselines: dict, logs: dict, preset, scored: dict | None
         every_of[k] = every
         if k not in scored:
             continue
+        if k in causal_full and vs.world_up_acceleration(causal_full[k], logs[k]) is not None:
+            # The vertical filter's variances: the fit flight's in-sample altitude skill after its segment.
+            vertical_noise[k], vertical_grids[k] = vs.tune_noise(every, causal_full[k], logs[k], scored[k].airborne,
+                                                                 valid=series[k].airborne)
         # The disturbance forecast's correlation times and memory: on the fit flight's scored windows.
         reversions[(k, REVERTING)], reversion_grids[(k, REVERTING)] = dfc.tune_reversion(
             every, scored[k], valid=series[k].airborne)
@@ -349,7 +395,8 @@ def study(series: dict, baselines: dict, logs: dict, preset, scored: dict | None
                 continue
             pair_rows, est_all = _pair_rows(k, o, s_o, series, baselines, preset, segments, fits, flight_fits, logs,
                                             every_of, kalman if floor is not None else None, reversions,
-                                            references=True)
+                                            references=True, vertical_start=(vertical_noise[k], causal_full[o])
+                                            if k in vertical_noise and o in causal_full else None)
             rows += pair_rows
             if centred is not None:
                 rows_centred += _pair_rows(k, o, centred[o], series, baselines, preset, segments, fits, flight_fits,
@@ -364,4 +411,4 @@ def study(series: dict, baselines: dict, logs: dict, preset, scored: dict | None
     return {"rows": rows, "rows_centred": rows_centred, "fits": fits, "segments": seg_s,
             "flight_preset_fits": flight_fits, "residual": residual, "kalman_noise": kalman, "kalman_floor": floor,
             "residual_kalman": residual_kalman, "reversions": reversions, "reversion_grids": reversion_grids,
-            "persistence": persistence}
+            "persistence": persistence, "vertical_noise": vertical_noise, "vertical_grids": vertical_grids}

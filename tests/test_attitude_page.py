@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from aerostat_uav.attitude_skill import (ALL, IN_SAMPLE, KALMAN_PROBES, REFERENCES, REVERTING_KALMAN, VARIANTS,
+from aerostat_uav.attitude_skill import (ALL, IN_SAMPLE, KALMAN_PROBES, MOCAP_START, REFERENCES, REVERTING_KALMAN, VARIANTS,
                                          WINDOW_MEAN)
 
 SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
@@ -44,9 +44,9 @@ def test_every_row_started_from_the_filter_counts_as_a_kalman_row(page):
 
 def test_references_and_probes_are_never_a_targets_best(page):
     rows = [_row(ALL, 0.1), _row(WINDOW_MEAN, 0.9), _row(IN_SAMPLE, 0.8, fitted_on="B", pair="A"),
-            _row(KALMAN_PROBES[0], 0.7)]
+            _row(MOCAP_START, 0.85), _row(KALMAN_PROBES[0], 0.7)]
     assert page.best_cells({"rows": rows}, ["A"])[("A", "roll_deg", 0.5)] == (0.1, ALL)
-    assert set(REFERENCES) == {IN_SAMPLE, WINDOW_MEAN}
+    assert set(REFERENCES) == {MOCAP_START, IN_SAMPLE, WINDOW_MEAN}
 
 
 def test_an_in_sample_reference_sits_with_the_pair_that_scores_its_flight(page):
