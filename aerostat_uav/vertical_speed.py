@@ -50,7 +50,7 @@ from .fitting.series import last_sample_index
 from .state_estimator import kalman_filter
 from .validation import ParameterError
 
-__all__ = ["ACCELEROMETER_COLUMNS", "VerticalNoise", "NOISE_GRID", "world_up_acceleration",
+__all__ = ["ACCELEROMETER_COLUMNS", "VerticalNoise", "NOISE_GRID", "DEFAULT_NOISE", "world_up_acceleration",
            "accelerometer_vertical_speed", "with_accelerometer_vz", "tune_noise"]
 
 ACCELEROMETER_COLUMNS = ("acc_x_mps2", "acc_y_mps2", "acc_z_mps2")
@@ -65,9 +65,15 @@ class VerticalNoise(NamedTuple):
     q_d: float
 
 
-#: The grid :func:`tune_noise` searches: r from 0.3 mm to 10 cm (sd), q_w and q_d over
-#: five and six decades (fixed before any held-out score was read from it).
+#: The grid :func:`tune_noise` searches: r from 0.3 mm to 10 cm (sd), q_w over four decades
+#: and q_d over five (fixed before any held-out score was read from it).
 NOISE_GRID = (tuple(np.logspace(-7, -2, 6)), tuple(np.logspace(-3, 1, 5)), tuple(np.logspace(-6, -1, 6)))
+
+
+#: The variances the CLI uses (``aerostat-sim validate --start-vz accelerometer``): the choice of
+#: :func:`tune_noise` on IST EXP_C with the *all* model (docs/validation.md §3b says whether a
+#: rerun still chooses it).
+DEFAULT_NOISE = VerticalNoise(1e-2, 1e-2, 1e-2)
 
 
 def world_up_acceleration(s: LogSeries, log) -> np.ndarray | None:
@@ -92,14 +98,18 @@ def accelerometer_vertical_speed(s: LogSeries, a_up: np.ndarray, noise, valid=No
     """The filter's vertical speed [m s⁻¹] at every sample, (n,) for one :class:`VerticalNoise`
     or (n, B) for a sequence of B of them; NaN outside the ``valid`` runs (default airborne).
 
-    Each run of valid samples restarts the filter from the altitude there, the series' own
-    vertical speed and zero bias; a NaN acceleration is taken as zero (no information).
+    ``noise``: a :class:`VerticalNoise` (or a plain ``(r, q_w, q_d)``) or a list of them. Each
+    run of valid samples restarts the filter from the altitude there, the series' own vertical
+    speed and zero bias. A NaN acceleration is taken as zero with the usual q_w, i.e. as a level
+    hover (not as "no information"); the flights here have none in the air.
     """
     if not s.causal:
         raise ParameterError("accelerometer_vertical_speed needs a causal series "
                              "(fitting.prepare(..., causal=True)): it starts forecast windows")
-    single = isinstance(noise, VerticalNoise)
+    single = isinstance(noise, tuple) and len(noise) == 3 and all(np.isscalar(v) for v in noise)
     grid = [noise] if single else list(noise)
+    if not all(np.ndim(g) == 1 and len(g) == 3 for g in grid):
+        raise ParameterError("vertical filter noise: allowed a VerticalNoise (r, q_w, q_d) or a list of them")
     if not grid:
         raise ParameterError("accelerometer_vertical_speed: no noise given")
     for g in grid:

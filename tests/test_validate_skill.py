@@ -115,3 +115,31 @@ def test_score_against_hold_scores_any_predictor_as_score_does():
         assert m["rmse"] == 0.0 and m["skill"] == 1.0
     plain = score_against_hold(s, 0.5, None, lambda st, n: predict_windows(v, s, st, n))
     assert plain == fitting.score(v, s, 0.5, reference="hold")
+
+
+def test_validate_with_the_accelerometer_start_matches_the_library(capsys):
+    import warnings
+
+    from aerostat_uav import vertical_speed as vsp
+    from aerostat_uav.logs.datapaths import load_flight
+
+    path = Path(__file__).resolve().parents[1] / "flightdata" / "ardrone2_tud" / "exp2020-07-24_3.csv"
+    v = au.presets.get("ardrone2_measured")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the log's time-gap note
+        log = load_flight("tud/exp2020-07-24_3")
+        s = fitting.prepare(log, battery_v=v.battery.voltage_v, causal=True)
+        assert main(["validate", str(path), "--horizon", "1", "--start-vz", "accelerometer", "--json"]) == 0
+    obj = json.loads(capsys.readouterr().out)
+    assert obj["start_vertical_speed"] == {"source": "accelerometer", **vsp.DEFAULT_NOISE._asdict()}
+    aided = vsp.with_accelerometer_vz(s, log, vsp.DEFAULT_NOISE)
+    lib = fitting.score(v, aided, 1.0)["channels"]["altitude_m"]["rmse"]
+    plain = fitting.score(v, s, 1.0)["channels"]["altitude_m"]["rmse"]
+    assert obj["channels"]["altitude_m"]["rmse"] == pytest.approx(lib, rel=1e-12)
+    assert lib != pytest.approx(plain, rel=1e-6)  # the option changes the start, hence the altitude
+
+
+def test_the_accelerometer_start_on_a_log_without_one_is_one_line_and_exits_2(capsys):
+    code = main(["validate", str(PLANTED / "none.csv"), "--start-vz", "accelerometer"])
+    err = capsys.readouterr().err
+    assert code == 2 and "logs no accelerometer" in err and len(err.strip().splitlines()) == 1

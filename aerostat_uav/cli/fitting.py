@@ -154,17 +154,28 @@ def cmd_validate(args) -> int:
     # A forecast from each window's start: rates and vertical speed from the past only (the
     # centred derivative of ``fit`` would see 0.1 s past the start and flatter the skill).
     series = prepare(log, battery_v=vehicle.battery.voltage_v, name=log.meta["file"], causal=True)
+    if args.start_vz == "accelerometer":
+        from ..vertical_speed import ACCELEROMETER_COLUMNS, DEFAULT_NOISE, with_accelerometer_vz
+
+        aided = with_accelerometer_vz(series, log, DEFAULT_NOISE)
+        if aided is None:
+            raise UsageError(f"{args.log} logs no accelerometer ({', '.join(ACCELEROMETER_COLUMNS)}): "
+                             "--start-vz accelerometer needs one; use --start-vz log")
+        series = aided
     if args.horizons:
         return _validate_skill(args, vehicle, series)
     result = _score(args, vehicle, series, args.horizon, args.reference)
     if args.json:
         obj = {"log": str(args.log), "horizon_s": result["horizon_s"], "windows": result["windows"],
-               "causal": series.causal, "disturbance": _disturbance_json(args), "channels": result["channels"]}
+               "causal": series.causal, "disturbance": _disturbance_json(args),
+               "start_vertical_speed": _start_vz_json(args), "channels": result["channels"]}
         if args.reference:
             obj["reference"] = args.reference
         print(json.dumps(obj))
     else:
         print(f"{args.log}: {result['windows']} windows of {result['horizon_s']:g} s; {CAUSAL_NOTE}")
+        if args.start_vz == "accelerometer":
+            print(f"  {START_VZ_NOTE}")
         if args.disturbance != "none":
             print(f"  {DISTURBANCE_NOTES[args.disturbance].format(r=args.reversion)}")
         for channel, m in result["channels"].items():
@@ -182,6 +193,20 @@ DISTURBANCE_NOTES = {
                   "{r.slow_memory_s:g} s with tau {r.attitude_decay_s:g} s (rate axes), {r.vertical_decay_s:g} s "
                   "(vertical)"),
 }
+
+
+#: What ``validate --start-vz accelerometer`` does to each window's start, as printed.
+START_VZ_NOTE = ("start vertical speed: the logged altitude and accelerometer fused by a causal Kalman filter "
+                 "(vertical_speed, variances vertical_speed.DEFAULT_NOISE)")
+
+
+def _start_vz_json(args):
+    """The ``start_vertical_speed`` object of ``validate --json``."""
+    if args.start_vz != "accelerometer":
+        return {"source": "log"}
+    from ..vertical_speed import DEFAULT_NOISE
+
+    return {"source": "accelerometer", **DEFAULT_NOISE._asdict()}
 
 
 def _score(args, vehicle, series, horizon_s, reference):
@@ -232,7 +257,7 @@ def _validate_skill(args, vehicle, series) -> int:
     results = [_score(args, vehicle, series, h, "hold") for h in args.horizons]
     if args.json:
         print(json.dumps({"log": str(args.log), "reference": "hold", "causal": series.causal,
-                          "disturbance": _disturbance_json(args),
+                          "disturbance": _disturbance_json(args), "start_vertical_speed": _start_vz_json(args),
                           "horizons": [{"horizon_s": r["horizon_s"], "windows": r["windows"], "channels": r["channels"]}
                                        for r in results]}))
         return 0
@@ -241,6 +266,8 @@ def _validate_skill(args, vehicle, series) -> int:
     print(f"  {CAUSAL_NOTE}")
     if args.disturbance != "none":
         print(f"  {DISTURBANCE_NOTES[args.disturbance].format(r=args.reversion)}")
+    if args.start_vz == "accelerometer":
+        print(f"  {START_VZ_NOTE}")
     print("  " + "horizon [s]".ljust(12) + "".join(f"{c:>12s}" for c in channels))
     for r in results:
         print("  " + f"{r['horizon_s']:<12g}" + "".join(f"{r['channels'][c]['skill']:>+12.3f}" for c in channels))
@@ -329,6 +356,10 @@ def register(sub) -> None:
                      help="with --disturbance reverting: correlation times of the rate axes and the vertical and "
                           "the slow mean's memory [s] ('inf' holds that part; in --json: null) (default: "
                           "disturbance_forecast.DEFAULT_REVERSION, chosen on IST EXP_C, docs/validation.md 3b)")
+    val.add_argument("--start-vz", choices=("log", "accelerometer"), default="log",
+                     help="each window's start vertical speed: the trailing slope of the logged altitude, or that "
+                          "altitude fused with the logged accelerometer (vertical_speed; the log must have "
+                          "acc_x/y/z_mps2) (default: %(default)s)")
     val.add_argument("--json", action="store_true", help="print one JSON object")
     val.set_defaults(func=cmd_validate)
 
