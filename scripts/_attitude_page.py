@@ -285,6 +285,19 @@ def _reverting(st, cell, names, fit_keys, other) -> list[str]:
         + ".", ""]
 
 
+def _default_noise_sentence(st, names) -> str:
+    """Whether the CLI's vertical-filter variances are still the ones chosen on IST EXP_C."""
+    d = vertical_speed.DEFAULT_NOISE
+    text = (f"The package's default, `vertical_speed.DEFAULT_NOISE` (what `aerostat-sim validate --start-vz "
+            f"accelerometer` uses), is r = {d.r:.0e}, q_w = {d.q_w:.0e}, q_d = {d.q_d:.0e}")
+    chosen = st["vertical_noise"].get("EXP_C")
+    if chosen is None:
+        return text + "."
+    same = tuple(map(float, chosen)) == tuple(map(float, d))
+    return text + (f": the choice on {names['EXP_C']} in this run." if same else
+                   f": **not** this run's choice on {names['EXP_C']}; update it.")
+
+
 def _vertical_start(st, cell, names, fit_keys, other) -> list[str]:
     """The start vertical speed's paragraph: the motion-capture reference, the accelerometer-aided
     row against *all*, and the filter's variances chosen on each fit flight."""
@@ -329,11 +342,14 @@ def _vertical_start(st, cell, names, fit_keys, other) -> list[str]:
         "not the white noise r stands for). Altitude 0.5 s " + vs(ALL_ACCEL, ALL, "altitude_m", 0.5) + "; 1 s "
         + vs(ALL_ACCEL, ALL, "altitude_m", 1.0) + f". The attitude cells move by {_span(att)} (the vertical "
         f"speed enters the attitude only through the drag and the inflow). It meets {n_acc} of 12.", "",
+        _default_noise_sentence(st, names), "",
         "Disclosure: this row was built in session 6 after seeing the motion-capture reference, which is scored on "
-        "TU Delft, a held-out flight, and the held-out altitude skill of a few hand-picked variances; the rule "
-        "that now chooses the variances reads the fit flight only, and its grid was fixed before its held-out "
-        "result was read. The headline changed to this row with it: it is *all* started with every onboard "
-        "sensor the two families share.", ""]
+        "TU Delft, a held-out flight, and the held-out altitude skill of a few hand-picked variances. The rule "
+        "that now chooses the variances reads the fit flight only; its grid was widened once, r up to 1e-2 m² "
+        "from 1e-3 m², after a first held-out run of the same rule on the narrower grid (1 s: +0.19 / +0.13, "
+        "scratch), because the choice sat on its edge; it sits on the new edge too, and no further widening was "
+        "tried. The headline changed to this row with it: it is *all* started with every onboard sensor the two "
+        "families share.", ""]
 
 
 def _sig(x) -> str:
