@@ -51,6 +51,7 @@ import dataclasses
 import numpy as np
 from scipy.signal import lfilter
 
+from . import attitude_estimate as ae
 from . import disturbance_forecast as dfc
 from . import moment_observer as mo
 from . import presets, trim_calibration
@@ -62,7 +63,7 @@ from .fitting.series import last_sample_index
 from .skill import HORIZONS_S, TRIM_PARAMETERS
 
 __all__ = ["DIFFERENTIAL_LAG_S", "VARIANTS", "TARGETS", "KALMAN_ROWS", "ALL", "ALL_KALMAN", "LIKELIHOOD_ONLY",
-           "NO_GYRO", "KALMAN_PROBES", "REVERTING", "REVERTING_KALMAN", "IN_SAMPLE", "WINDOW_MEAN", "REFERENCES", "ALL_ACCEL", "MOCAP_START", "mocap_vertical_speed", "differential_lag", "with_gyro_rates", "residual_correlations", "study"]
+           "NO_GYRO", "KALMAN_PROBES", "REVERTING", "REVERTING_KALMAN", "IN_SAMPLE", "WINDOW_MEAN", "REFERENCES", "ALL_ACCEL", "ALL_SENSORS", "VERTICAL_PROBES", "MOCAP_START", "estimator_gain", "mocap_vertical_speed", "differential_lag", "with_gyro_rates", "residual_correlations", "study"]
 
 #: Time constant of the differential-lag probe [s]: within the 0.03-0.1 s that the 1.5-6 Hz
 #: phase of docs/attitude-residual.md §1 would allow.
@@ -91,6 +92,9 @@ VARIANTS = ("baseline", "rotor_asymmetry carried", "baseline + segment trim", "o
             "Kalman + rate_damping + flapping, angles only (gyro not fused)",
             "all, reverting disturbance", "all, Kalman start state + reverting disturbance",
             "all, accelerometer-aided start vertical speed",
+            "all, accelerometer start + the firmware's attitude estimate",
+            "probe: all, accelerometer vertical speed in the start state only",
+            "probe: all, accelerometer vertical speed in the vertical observer only",
             "reference: all, start vertical speed from the motion capture",
             "reference: all, fitted on the flight scored (in sample)",
             "reference: all, each window's own mean disturbance (reads the window)")
@@ -110,6 +114,14 @@ IN_SAMPLE, WINDOW_MEAN = VARIANTS[-2], VARIANTS[-1]
 #: The *all* model with each window's start vertical speed from the altitude and the logged
 #: accelerometer (``vertical_speed``), its filter's variances chosen on the fit flight.
 ALL_ACCEL = "all, accelerometer-aided start vertical speed"
+#: *all* with every onboard sensor both logs carry: the accelerometer start and the logged roll
+#: and pitch modelled as the firmware's complementary filter (``attitude_estimate``): the plant
+#: starts from the airframe's rates and its predicted attitude is seen through the filter.
+ALL_SENSORS = "all, accelerometer start + the firmware's attitude estimate"
+#: The accelerometer's vertical speed in one of its two uses only (``vertical_speed.score_split``):
+#: what each is worth. Probes, never a target's best.
+VERTICAL_PROBES = ("probe: all, accelerometer vertical speed in the start state only",
+                   "probe: all, accelerometer vertical speed in the vertical observer only")
 #: A reference where the scored log has a motion capture (TU Delft): the *all* model with the
 #: start vertical speed from the tracker's altitude (trailing slope), scored as every row on
 #: the navdata altitude. An external sensor, no onboard forecast: it shows what the start
@@ -169,16 +181,19 @@ def _refit(s: LogSeries, start, extra, inertia: bool, observed: bool):
 
 
 def _rows(label, fitted_on, vehicle, s, valid, observed=False, vertical=False, kalman=None, reversion=None,
-          window_mean=False, pair=None):
+          window_mean=False, pair=None, scorer=None):
     """The rows of one model at every horizon; ``kalman``: a ``state_estimator.StateEstimate`` on
     ``s`` to start the windows from (its disturbance held, the vertical one with ``vertical``);
     ``reversion``: the disturbance forecast reverting (``disturbance_forecast``, vertical too);
     ``window_mean``: each window given its own mean disturbance (no forecast). Each row's ``pair``
     is the fit flight of the held-out pair whose table it belongs to (default ``fitted_on``; an
-    in-sample row sits with the pair that scores its flight)."""
+    in-sample row sits with the pair that scores its flight); ``scorer(horizon_s)``: any other
+    score of ``s``'s windows against hold (``s`` then only names the scored flight)."""
     out = []
     for h in HORIZONS_S:
-        if reversion is not None:
+        if scorer is not None:
+            r = scorer(h)
+        elif reversion is not None:
             r = dfc.score_reverting(vehicle, s, h, reversion, est=kalman, valid=valid)
         elif window_mean:
             r = dfc.score_window_mean(vehicle, s, h, valid)
@@ -229,6 +244,17 @@ def residual_correlations(vehicle, s: LogSeries, valid, horizon_s: float = 0.5, 
 
 
 
+def estimator_gain(k, o, series: dict, logs: dict, segments: dict):
+    """The firmware filter's gain for the pair fitted on ``k``, scored on ``o``: identified on the
+    fit flight where it logs a gyro (all its airborne samples), else on the scored flight's own
+    samples up to the end of its calibration segment (calibrate, then forecast: what a user
+    would do with a drone whose firmware is the same), else None."""
+    for key, until in ((k, None), (o, float(series[o].t[segments[o][1] - 1] - series[o].t[0]))):
+        if with_gyro_rates(series[key], logs[key]) is not None and ae.accelerometer_tilt(series[key], logs[key]) is not None:
+            return ae.identify_gain(series[key], logs[key], until_s=until)
+    return None
+
+
 def mocap_vertical_speed(s: LogSeries, log) -> LogSeries | None:
     """``s`` (causal) with its vertical speed from the log's motion-capture altitude
     (``altitude_opti_m``, the TU Delft OptiTrack) by the same trailing slope, or None without one.
@@ -248,8 +274,10 @@ def _pair_rows(k, o, s_o, series, baselines, preset, segments, fits, flight_fits
     ``every_of``: flight → its *all* vehicle; the Kalman rows with ``kalman``: (k, observer row) →
     the ``FilterNoise`` tuned on ``k``; the reverting rows with ``reversions``: (k, row) → the
     ``disturbance_forecast.Reversion`` chosen on ``k``; the :data:`REFERENCES` with ``references``;
-    :data:`ALL_ACCEL` with ``vertical_start``: ``(noise, s_full)``, the ``vertical_speed.VerticalNoise``
-    chosen on ``k`` and the scored flight's whole causal series (the filter runs from take-off).
+    :data:`ALL_ACCEL` and the :data:`VERTICAL_PROBES` with ``vertical_start``: ``(noise, s_full,
+    gain)``, the ``vertical_speed.VerticalNoise`` chosen on ``k``, the scored flight's whole causal
+    series (the filters run from take-off) and the firmware filter's ``attitude_estimate.EstimatorGain``
+    for this pair (:func:`estimator_gain`; :data:`ALL_SENSORS` needs it, None leaves it out).
     Returns the rows and the *all* model's filter estimate on ``s_o`` (None without ``kalman``)."""
     rows, est_all = [], None
     every = every_of[k]
@@ -293,11 +321,19 @@ def _pair_rows(k, o, s_o, series, baselines, preset, segments, fits, flight_fits
             rows += _rows(REVERTING_KALMAN, k, every, s_o, valid, kalman=est_all,
                           reversion=reversions[(k, REVERTING_KALMAN)])
     if vertical_start is not None:
-        noise, s_full = vertical_start
+        noise, s_full, gain = vertical_start
         s_acc = vs.with_accelerometer_vz(s_full, logs[o], noise, valid)
         if s_acc is not None:
-            rows += _rows(ALL_ACCEL, k, every, trim_calibration.excluding(s_acc, segments[o]), valid,
-                          observed=True, vertical=True)
+            aided = trim_calibration.excluding(s_acc, segments[o])
+            rows += _rows(ALL_ACCEL, k, every, aided, valid, observed=True, vertical=True)
+            for label, part in zip(VERTICAL_PROBES, ("start", "observer")):
+                rows += _rows(label, k, every, s_o, valid,
+                              scorer=lambda h, part=part: vs.score_split(every, s_o, aided, h, part, valid))
+            tilt = ae.accelerometer_tilt(s_full, logs[o])
+            if gain is not None and tilt is not None:
+                sensed = trim_calibration.excluding(ae.airframe_rates(s_acc, tilt, gain), segments[o])
+                rows += _rows(ALL_SENSORS, k, every, sensed, valid,
+                              scorer=lambda h: ae.score_observed(every, sensed, tilt, gain, h, valid))
     if references:  # the motion capture's start speed; the scored flight's own all-model; each window's own disturbance
         s_mocap = mocap_vertical_speed(s_o, logs[o]) if s_o.causal else None
         if s_mocap is not None:
@@ -338,7 +374,9 @@ def study(series: dict, baselines: dict, logs: dict, preset, scored: dict | None
     ``"persistence"``: (fit key, scored key) → ``disturbance_forecast.persistence`` of the *all*
     model at 0.5 s on the scored windows; ``"vertical_noise"``: fit key → the
     ``vertical_speed.VerticalNoise`` of :data:`ALL_ACCEL`, chosen on that flight's causal series
-    (``vertical_speed.tune_noise``), and ``"vertical_grids"`` its grid with each point's skill.
+    (``vertical_speed.tune_noise``), and ``"vertical_grids"`` its grid with each point's skill;
+    ``"estimator_gains"``: (fit key, scored key) → the ``attitude_estimate.EstimatorGain`` of
+    :data:`ALL_SENSORS` (:func:`estimator_gain`), or None.
     """
     segments = {k: trim_calibration.calibration_segment(s) for k, s in series.items()}
     causal_full = {k: s for k, s in (scored or {}).items() if s.causal}
@@ -388,6 +426,7 @@ def study(series: dict, baselines: dict, logs: dict, preset, scored: dict | None
             est_k = se.estimate(every, scored[k], kalman[(k, ALL)], gyro, series[k].airborne)
             reversions[(k, REVERTING_KALMAN)], reversion_grids[(k, REVERTING_KALMAN)] = dfc.tune_reversion(
                 every, scored[k], est=est_k, valid=series[k].airborne)
+    gains = {(k, o): estimator_gain(k, o, series, logs, segments) for k in series for o in scored if o != k}
     for k in series:
         every = every_of[k]
         for o, s_o in scored.items():
@@ -395,7 +434,8 @@ def study(series: dict, baselines: dict, logs: dict, preset, scored: dict | None
                 continue
             pair_rows, est_all = _pair_rows(k, o, s_o, series, baselines, preset, segments, fits, flight_fits, logs,
                                             every_of, kalman if floor is not None else None, reversions,
-                                            references=True, vertical_start=(vertical_noise[k], causal_full[o])
+                                            references=True,
+                                            vertical_start=(vertical_noise[k], causal_full[o], gains.get((k, o)))
                                             if k in vertical_noise and o in causal_full else None)
             rows += pair_rows
             if centred is not None:
@@ -411,4 +451,5 @@ def study(series: dict, baselines: dict, logs: dict, preset, scored: dict | None
     return {"rows": rows, "rows_centred": rows_centred, "fits": fits, "segments": seg_s,
             "flight_preset_fits": flight_fits, "residual": residual, "kalman_noise": kalman, "kalman_floor": floor,
             "residual_kalman": residual_kalman, "reversions": reversions, "reversion_grids": reversion_grids,
-            "persistence": persistence, "vertical_noise": vertical_noise, "vertical_grids": vertical_grids}
+            "persistence": persistence, "vertical_noise": vertical_noise, "vertical_grids": vertical_grids,
+            "estimator_gains": gains}

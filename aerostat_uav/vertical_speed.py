@@ -3,11 +3,13 @@
 A window started from the log needs the vertical speed at its first sample, and the causal
 series gives it as the trailing slope of the logged altitude (``fitting.prepare(...,
 causal=True)``). That altitude is the firmware's estimate, in 1 mm steps and some tens of
-milliseconds late, so its slope over the last 0.1 s is noisy and late; over a one-second window
-a start error of 2 cm/s is 2 cm at the end, as much as holding the altitude misses. The TU Delft
-flight shows it: started from the OptiTrack altitude's trailing slope instead, the *all*
-model's 1 s altitude forecast beats hold, scored against the navdata altitude as before
-(``scripts/vertical_start_study.py``, docs/validation.md §3b).
+milliseconds late, so its slope over the last 0.21 s is noisy and late; over a one-second window
+a start error of 2 cm/s is 2 cm at the end, as much as holding the altitude misses. The series'
+vertical speed also feeds the vertical moment observer (its change over the observer's memory).
+The TU Delft flight shows what a better one is worth: with the vertical speed from the OptiTrack
+altitude's trailing slope instead, the *all* model's 1 s altitude forecast beats hold, scored
+against the navdata altitude as before (docs/validation.md §3b, with the split between the
+start state and the observer).
 
 Both AR.Drone logs carry the body accelerometer, an onboard sensor that sees the vertical
 acceleration directly. This module fuses it with the altitude in the complementary form of
@@ -45,12 +47,13 @@ import numpy as np
 
 from . import moment_observer as mo
 from .constants import G0
-from .fitting import LogSeries
+from .fitting import LogSeries, score_against_hold
 from .fitting.series import last_sample_index
+from .plant import make_plant_rhs
 from .state_estimator import kalman_filter
 from .validation import ParameterError
 
-__all__ = ["ACCELEROMETER_COLUMNS", "VerticalNoise", "NOISE_GRID", "DEFAULT_NOISE", "world_up_acceleration",
+__all__ = ["ACCELEROMETER_COLUMNS", "VerticalNoise", "NOISE_GRID", "DEFAULT_NOISE", "score_split", "world_up_acceleration",
            "accelerometer_vertical_speed", "with_accelerometer_vz", "tune_noise"]
 
 ACCELEROMETER_COLUMNS = ("acc_x_mps2", "acc_y_mps2", "acc_z_mps2")
@@ -66,7 +69,8 @@ class VerticalNoise(NamedTuple):
 
 
 #: The grid :func:`tune_noise` searches: r from 0.3 mm to 10 cm (sd), q_w over four decades
-#: and q_d over five (fixed before any held-out score was read from it).
+#: and q_d over five. Widened once, r up to 1e-2 m² from 1e-3 m², after a first held-out run
+#: on the narrower grid (docs/validation.md §3b's disclosure); not changed since.
 NOISE_GRID = (tuple(np.logspace(-7, -2, 6)), tuple(np.logspace(-3, 1, 5)), tuple(np.logspace(-6, -1, 6)))
 
 
@@ -162,3 +166,22 @@ def tune_noise(vehicle, s: LogSeries, log, scored_on, horizons_s=(0.5, 1.0), gri
         raise ParameterError(f"tune_noise: no grid point gives a finite altitude skill on {s.name!r}")
     best = max(finite)
     return next(p for p, m in out if m == best), out
+
+
+def score_split(vehicle, plain: LogSeries, aided: LogSeries, horizon_s: float, part: str, valid=None) -> dict:
+    """The *all*-model score (observer, vertical too) with the aided vertical speed in one place only.
+
+    ``part`` "start": the observer reads ``plain`` and the windows start from ``aided``;
+    "observer": the observer reads ``aided`` and the windows start from ``plain``. Both series
+    are the same log's (same grid, windows and measurements); scored against hold on ``plain``.
+    """
+    if part not in ("start", "observer"):
+        raise ParameterError(f"part {part!r}: allowed 'start' or 'observer'")
+    observer, start = (plain, aided) if part == "start" else (aided, plain)
+
+    def predict(starts, n):
+        rhs = make_plant_rhs(vehicle)
+        a_d = mo.disturbance_acceleration(vehicle, observer, starts, rhs=rhs, valid=valid)
+        return mo.predict_windows_disturbed(vehicle, start, starts, n, a_d, vertical=True, rhs=rhs)
+
+    return score_against_hold(plain, horizon_s, None, predict, vertical_speed_in=part)
