@@ -39,7 +39,7 @@ from .fitting import LogSeries, score_against_hold
 from .fitting.series import last_sample_index
 from .validation import ParameterError
 
-__all__ = ["TILT_MEAN_S", "EstimatorGain", "accelerometer_tilt", "identify_gain", "airframe_rates",
+__all__ = ["TILT_MEAN_S", "EstimatorGain", "DEFAULT_GAIN", "accelerometer_tilt", "identify_gain", "airframe_rates",
            "estimated_angles", "score_observed"]
 
 #: Length of the trailing mean of the accelerometer's tilt [s]: the accelerometer shakes with the
@@ -60,6 +60,12 @@ class EstimatorGain(NamedTuple):
     r2_pitch: float = float("nan")
     samples: int = 0
     until_s: float = float("inf")
+
+
+#: The gain the CLI uses (``aerostat-sim validate --logged-attitude firmware``) [s⁻¹]: IST EXP_C's,
+#: from its gyro over all its airborne samples, to two digits (docs/validation.md §3b says whether
+#: a rerun still finds it).
+DEFAULT_GAIN = EstimatorGain(0.65, 0.49)
 
 
 def accelerometer_tilt(s: LogSeries, log) -> np.ndarray | None:

@@ -143,3 +143,39 @@ def test_the_accelerometer_start_on_a_log_without_one_is_one_line_and_exits_2(ca
     code = main(["validate", str(PLANTED / "none.csv"), "--start-vz", "accelerometer"])
     err = capsys.readouterr().err
     assert code == 2 and "logs no accelerometer" in err and len(err.strip().splitlines()) == 1
+
+
+def test_validate_with_the_firmware_attitude_matches_the_library(capsys):
+    import warnings
+
+    from aerostat_uav import attitude_estimate as ae, moment_observer as mo
+    from aerostat_uav.logs.datapaths import load_flight
+
+    path = Path(__file__).resolve().parents[1] / "flightdata" / "ardrone2_tud" / "exp2020-07-24_3.csv"
+    v = au.presets.get("ardrone2_measured")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the log's time-gap note
+        log = load_flight("tud/exp2020-07-24_3")
+        s = fitting.prepare(log, battery_v=v.battery.voltage_v, causal=True)
+        assert main(["validate", str(path), "--horizons", "0.5", "--disturbance", "held",
+                     "--logged-attitude", "firmware", "--json"]) == 0
+    obj = json.loads(capsys.readouterr().out)
+    assert obj["logged_attitude"] == {"model": "firmware", "gain_roll": ae.DEFAULT_GAIN.roll,
+                                      "gain_pitch": ae.DEFAULT_GAIN.pitch}
+    tilt = ae.accelerometer_tilt(s, log)
+    lib = ae.score_observed(v, ae.airframe_rates(s, tilt, ae.DEFAULT_GAIN), tilt, ae.DEFAULT_GAIN, 0.5)["channels"]
+    got = obj["horizons"][0]["channels"]
+    for c in ("roll_deg", "pitch_deg", "altitude_m"):
+        assert got[c]["rmse"] == pytest.approx(lib[c]["rmse"], rel=1e-12)
+    held = mo.score_observed(v, s, 0.5, vertical=True)["channels"]
+    assert got["roll_deg"]["rmse"] != pytest.approx(held["roll_deg"]["rmse"], rel=1e-6)  # the option acts
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--logged-attitude", "firmware", "--disturbance", "reverting"], "not reverting"),
+    (["--logged-attitude", "firmware"], "logs no accelerometer"),
+])
+def test_a_bad_logged_attitude_option_is_one_line_and_exits_2(capsys, argv, message):
+    code = main(["validate", str(PLANTED / "none.csv"), *argv])
+    err = capsys.readouterr().err
+    assert code == 2 and message in err and len(err.strip().splitlines()) == 1

@@ -146,6 +146,8 @@ def cmd_validate(args) -> int:
 
     if args.reversion is not None and args.disturbance != "reverting":
         raise UsageError("--reversion needs --disturbance reverting")
+    if args.logged_attitude == "firmware" and args.disturbance == "reverting":
+        raise UsageError("--logged-attitude firmware: allowed with --disturbance none or held, not reverting")
     args.reversion = args.reversion or DEFAULT_REVERSION
     if args.disturbance != "none":
         args.reference = "hold"  # the observer's scores are against hold, as every forecast's
@@ -162,13 +164,24 @@ def cmd_validate(args) -> int:
             raise UsageError(f"{args.log} logs no accelerometer ({', '.join(ACCELEROMETER_COLUMNS)}): "
                              "--start-vz accelerometer needs one; use --start-vz log")
         series = aided
+    args.tilt = None
+    if args.logged_attitude == "firmware":
+        from ..attitude_estimate import DEFAULT_GAIN, accelerometer_tilt, airframe_rates
+
+        args.tilt = accelerometer_tilt(series, log)
+        if args.tilt is None:
+            raise UsageError(f"{args.log} logs no accelerometer (acc_x/y/z_mps2): --logged-attitude firmware "
+                             "needs one; use --logged-attitude airframe")
+        series = airframe_rates(series, args.tilt, DEFAULT_GAIN)
+        args.reference = "hold"
     if args.horizons:
         return _validate_skill(args, vehicle, series)
     result = _score(args, vehicle, series, args.horizon, args.reference)
     if args.json:
         obj = {"log": str(args.log), "horizon_s": result["horizon_s"], "windows": result["windows"],
                "causal": series.causal, "disturbance": _disturbance_json(args),
-               "start_vertical_speed": _start_vz_json(args), "channels": result["channels"]}
+               "start_vertical_speed": _start_vz_json(args), "logged_attitude": _logged_attitude_json(args),
+               "channels": result["channels"]}
         if args.reference:
             obj["reference"] = args.reference
         print(json.dumps(obj))
@@ -176,6 +189,8 @@ def cmd_validate(args) -> int:
         print(f"{args.log}: {result['windows']} windows of {result['horizon_s']:g} s; {CAUSAL_NOTE}")
         if args.start_vz == "accelerometer":
             print(f"  {START_VZ_NOTE}")
+        if args.logged_attitude == "firmware":
+            print(f"  {FIRMWARE_NOTE}")
         if args.disturbance != "none":
             print(f"  {DISTURBANCE_NOTES[args.disturbance].format(r=args.reversion)}")
         for channel, m in result["channels"].items():
@@ -200,6 +215,20 @@ START_VZ_NOTE = ("start vertical speed: the logged altitude and accelerometer fu
                  "(vertical_speed, variances vertical_speed.DEFAULT_NOISE)")
 
 
+#: What ``validate --logged-attitude firmware`` does, as printed.
+FIRMWARE_NOTE = ("logged roll and pitch: the firmware's complementary filter of the model's rates and the "
+                 "accelerometer's tilt (attitude_estimate, gain attitude_estimate.DEFAULT_GAIN)")
+
+
+def _logged_attitude_json(args):
+    """The ``logged_attitude`` object of ``validate --json``."""
+    if args.logged_attitude != "firmware":
+        return {"model": "airframe"}
+    from ..attitude_estimate import DEFAULT_GAIN
+
+    return {"model": "firmware", "gain_roll": DEFAULT_GAIN.roll, "gain_pitch": DEFAULT_GAIN.pitch}
+
+
 def _start_vz_json(args):
     """The ``start_vertical_speed`` object of ``validate --json``."""
     if args.start_vz != "accelerometer":
@@ -214,6 +243,18 @@ def _score(args, vehicle, series, horizon_s, reference):
     from .. import disturbance_forecast, moment_observer
     from ..fitting import score
 
+    if getattr(args, "tilt", None) is not None:  # --logged-attitude firmware
+        from ..attitude_estimate import DEFAULT_GAIN, estimated_angles
+        from ..fitting import predict_windows, score_against_hold
+
+        def predict(starts, n):
+            if args.disturbance == "held":
+                pred = moment_observer.predict_windows_observed(vehicle, series, starts, n, vertical=True)
+            else:
+                pred = predict_windows(vehicle, series, starts, n)
+            return estimated_angles(pred, series, starts, args.tilt, DEFAULT_GAIN)
+
+        return score_against_hold(series, horizon_s, None, predict)
     if args.disturbance == "held":
         return moment_observer.score_observed(vehicle, series, horizon_s, vertical=True)
     if args.disturbance == "reverting":
@@ -258,6 +299,7 @@ def _validate_skill(args, vehicle, series) -> int:
     if args.json:
         print(json.dumps({"log": str(args.log), "reference": "hold", "causal": series.causal,
                           "disturbance": _disturbance_json(args), "start_vertical_speed": _start_vz_json(args),
+                          "logged_attitude": _logged_attitude_json(args),
                           "horizons": [{"horizon_s": r["horizon_s"], "windows": r["windows"], "channels": r["channels"]}
                                        for r in results]}))
         return 0
@@ -268,6 +310,8 @@ def _validate_skill(args, vehicle, series) -> int:
         print(f"  {DISTURBANCE_NOTES[args.disturbance].format(r=args.reversion)}")
     if args.start_vz == "accelerometer":
         print(f"  {START_VZ_NOTE}")
+    if args.logged_attitude == "firmware":
+        print(f"  {FIRMWARE_NOTE}")
     print("  " + "horizon [s]".ljust(12) + "".join(f"{c:>12s}" for c in channels))
     for r in results:
         print("  " + f"{r['horizon_s']:<12g}" + "".join(f"{r['channels'][c]['skill']:>+12.3f}" for c in channels))
@@ -360,6 +404,11 @@ def register(sub) -> None:
                      help="each window's start vertical speed: the trailing slope of the logged altitude, or that "
                           "altitude fused with the logged accelerometer (vertical_speed; the log must have "
                           "acc_x/y/z_mps2) (default: %(default)s)")
+    val.add_argument("--logged-attitude", choices=("airframe", "firmware"), default="airframe",
+                     help="what the log's roll and pitch are: the airframe's attitude, or the firmware's "
+                          "complementary filter of gyro and accelerometer (attitude_estimate; the log must have "
+                          "acc_x/y/z_mps2; scored against hold; not with --disturbance reverting) "
+                          "(default: %(default)s)")
     val.add_argument("--json", action="store_true", help="print one JSON object")
     val.set_defaults(func=cmd_validate)
 
