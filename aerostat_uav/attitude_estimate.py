@@ -13,7 +13,7 @@ with ω the body rate (p for roll, q for pitch) and θ_acc the tilt of the speci
 accelerometer measures (front-right-down: roll atan2(−f_y, −f_z), pitch atan2(f_x, √(f_y² +
 f_z²))). In flight a quadrotor's specific force stays close to its own z axis (thrust), so
 θ_acc is not the tilt, and the correction pulls the logged angle away from the true one: on the
-TU Delft flight the navdata roll is about half the OptiTrack roll below 0.2 Hz
+TU Delft flight the navdata roll and pitch are 0.5-0.6 times the OptiTrack angles below 0.2 Hz
 (``scripts/attitude_estimate_study.py``). Over a window the correction moves the logged angle
 by k (θ_acc − θ_log) per second, a drift no moment in the plant makes, which an open-loop
 forecast of the airframe's attitude misses and a fit absorbs elsewhere.
