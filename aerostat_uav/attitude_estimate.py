@@ -52,7 +52,7 @@ _GYRO = ("gyro_x_dps", "gyro_y_dps")
 
 class EstimatorGain(NamedTuple):
     """The complementary filter's gain per axis [s⁻¹] (``roll``, ``pitch``), the fit's R² per axis,
-    the samples it used and the span of the log [s] they came from."""
+    the samples it used (the fewer of the two axes') and the span of the log [s] they came from."""
 
     roll: float
     pitch: float
@@ -107,7 +107,7 @@ def identify_gain(s: LogSeries, log, until_s: float | None = None, valid=None) -
     use = (s.airborne if valid is None else np.asarray(valid, bool)).copy()
     if until_s is not None:
         use &= (s.t - s.t[0]) <= until_s
-    out, r2 = [], []
+    out, r2, used = [], [], []
     for ax, angle in enumerate((s.roll, s.pitch)):
         y, x = s.rates[:, ax] - gyro[:, ax], tilt[:, ax] - angle
         ok = use & np.isfinite(x) & np.isfinite(y)
@@ -117,8 +117,9 @@ def identify_gain(s: LogSeries, log, until_s: float | None = None, valid=None) -
         coef, *_ = np.linalg.lstsq(a, y[ok], rcond=None)
         res = y[ok] - a @ coef
         out.append(float(coef[0]))
+        used.append(int(ok.sum()))
         r2.append(float(1.0 - res.var() / y[ok].var()))
-    return EstimatorGain(out[0], out[1], r2[0], r2[1], int(use.sum()),
+    return EstimatorGain(out[0], out[1], r2[0], r2[1], min(used),
                          float("inf") if until_s is None else float(until_s))
 
 

@@ -3,10 +3,12 @@
 Analytic cases first: the world-up acceleration of a known specific force and attitude (against
 an independent rotation, ``scipy.spatial.transform``), held causally from the log. Then the
 filter on a planted trajectory (a sinusoidal climb, a quantised and noisy altitude, a biased and
-noisy accelerometer): it beats the trailing slope it replaces and removes the bias; it is causal,
-batched and restarts per valid run; bad input is refused. Last, the TU Delft flight: the sign
+noisy accelerometer): it beats the trailing slope it replaces and removes the bias, a ramping
+one too through the bias random walk; it is causal, batched and restarts per valid run; bad
+input is refused. Last, the TU Delft flight: the sign
 convention pinned by the OptiTrack altitude, the filter's vertical speed closer to the OptiTrack
-slope than the series' own, and the grid tuner's choice.
+slope than the series' own, and the grid tuner's choice, scored only where ``scored_on`` lets a
+window start.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ from scipy.signal import savgol_filter
 from scipy.spatial.transform import Rotation
 
 import aerostat_uav as au
-from aerostat_uav import fitting, vertical_speed as vsp
+from aerostat_uav import fitting, moment_observer as mo, vertical_speed as vsp
 from aerostat_uav.constants import G0
 from aerostat_uav.fitting import LogSeries
 from aerostat_uav.fitting import series as fs
@@ -147,6 +149,9 @@ def test_no_accelerometer_gives_none_and_the_tuner_refuses(vehicle):
 
 # --- the filter on a planted trajectory ------------------------------------------------------
 
+#: The causal series' trailing-slope length in samples, by ``fitting.prepare``'s rule (odd, from
+#: the package's CAUSAL_VZ_WINDOW_S): the slope the filter's vertical speed replaces.
+VZ_WIN = max(5, int(round(fs.CAUSAL_VZ_WINDOW_S / DT)) | 1)
 F_HZ, AMP_M = 0.7, 0.1
 BIAS = 0.5  # accelerometer bias [m s⁻²]
 T_END = 20.0
@@ -164,7 +169,7 @@ def _planted(seed=11, bias=BIAS, n=int(T_END / DT)):
     acc = -AMP_M * w * w * np.sin(w * t)
     z_meas = np.round((z + rng.normal(0.0, 2e-3, n)) / 1e-3) * 1e-3
     a_meas = acc + bias + rng.normal(0.0, 0.3, n)
-    vz_own = fs.trailing_derivative(z_meas, 11, DT)  # the causal series' 0.11 s trailing slope
+    vz_own = fs.trailing_derivative(z_meas, VZ_WIN, DT)  # the causal series' own trailing slope
     s = _series(n, altitude=z_meas, vz=vz_own)
     return s, _log(t, 0.0, 0.0, -(G0 + a_meas)), v
 
@@ -181,6 +186,9 @@ def test_planted_climb_beats_the_trailing_slope_and_removes_the_bias(planted):
     after = s.t >= BURN_IN_S  # the bias state has converged (its time constant is ~1 s here)
     err, own = vz[after] - v_true[after], s.vz[after] - v_true[after]
     rms, rms_own = np.sqrt(np.mean(err ** 2)), np.sqrt(np.mean(own ** 2))
+    # Against the package's 21-sample trailing slope: 0.30-0.35 of its RMS error measured over
+    # four seeds (0.013 against 0.036 m/s here); half is asserted.
+    assert VZ_WIN == 21
     assert rms < 0.5 * rms_own
     # Unbiased: a filter without the bias state (the same r, q_w) would hold the speed 6.8 cm/s
     # off in steady state (its gain, computed aside); 5 mm/s is under a tenth of that and some
@@ -191,6 +199,31 @@ def test_planted_climb_beats_the_trailing_slope_and_removes_the_bias(planted):
     s0, log0, _ = _planted(bias=0.0)
     vz0 = vsp.accelerometer_vertical_speed(s0, vsp.world_up_acceleration(s0, log0), NOISE)
     assert abs(np.mean(vz[after] - vz0[after])) < 1e-4
+
+
+#: A ramping bias: 0 to 0.6 m s⁻² over the 20 s, 0.03 m s⁻³.
+RAMP = np.linspace(0.0, 0.6, int(T_END / DT))
+
+
+def test_a_ramping_bias_is_tracked_by_the_bias_random_walk():
+    """With q_d the CLI's (DEFAULT_NOISE, 1e-2) the bias state follows a slow ramp: in steady
+    state the filter lags it by a constant, and the speed is off by L_v ḃ / L_b (the filter's
+    gains on v and b), 4.3 mm/s here: measured as the difference to the same draws without a
+    bias, which is the same for every seed (the filter is linear), and 4.1-4.4 mm/s against the
+    truth over four seeds. Without the random walk (q_d × 1e-12) the bias state is a constant
+    fitted to the whole past, which falls ever further behind: 2.3 cm/s off on average and
+    3.3-3.6 cm/s in the last 5 s. 1 cm/s separates the two."""
+    s, log, v_true = _planted(bias=RAMP)
+    a_up = vsp.world_up_acceleration(s, log)
+    after, late = s.t >= BURN_IN_S, s.t >= T_END - 5.0
+    normal = VerticalNoise(NOISE.r, NOISE.q_w, vsp.DEFAULT_NOISE.q_d)
+    frozen = normal._replace(q_d=normal.q_d * 1e-12)
+    err = {p: vsp.accelerometer_vertical_speed(s, a_up, p) - v_true for p in (normal, frozen)}
+    assert abs(np.mean(err[normal][after])) < 1e-2
+    assert abs(np.mean(err[normal][late])) < 1e-2  # and it does not grow along the ramp
+    assert np.mean(err[frozen][after]) > 2e-2 and np.mean(err[frozen][late]) > 3e-2
+    rms = {p: np.sqrt(np.mean(e[after] ** 2)) for p, e in err.items()}
+    assert rms[normal] < 0.6 * rms[frozen]  # 0.013 against 0.027 m/s measured
 
 
 def test_estimate_up_to_k_ignores_the_log_after_k(planted):
@@ -326,3 +359,31 @@ def test_tud_tune_noise_picks_the_best_finite_grid_point(vehicle, tud):
     choice_rev, points_rev = vsp.tune_noise(vehicle, s, log, s.airborne, grid=((1e-3, 1e-5), (1e-2,), (1e-4,)))
     assert choice_rev == choice
     assert points_rev == points[::-1]
+
+
+def test_tud_tune_noise_scores_only_the_windows_scored_on_may_start(vehicle, tud):
+    """``scored_on`` without the first half of the airborne samples: each point's mean skill is
+    the moment observer's altitude skill with only those samples starting windows (the filter
+    and the observer still run on all airborne samples), averaged over the horizons; scored on
+    every airborne sample it is another number."""
+    s, log, _ = tud
+    air = np.flatnonzero(s.airborne)
+    scored_on = s.airborne.copy()
+    scored_on[air[:air.size // 2]] = False
+    horizons = (0.5, 1.0)
+    _, points = vsp.tune_noise(vehicle, s, log, scored_on, horizons_s=horizons,
+                               grid=((1e-5, 1e-3), (1e-2,), (1e-4,)))
+
+    def mean_skill(sv, starts_on):
+        return np.mean([mo.score_observed(vehicle, dataclasses.replace(sv, airborne=starts_on), h,
+                                          vertical=True, valid=s.airborne)["channels"]["altitude_m"]["skill"]
+                        for h in horizons])
+
+    for p, m in points:
+        sv = vsp.with_accelerometer_vz(s, log, p)
+        direct, everywhere = mean_skill(sv, scored_on), mean_skill(sv, s.airborne)
+        # the tuner runs the filter batched: the same arithmetic up to rounding, hence not exact
+        assert m == pytest.approx(direct, rel=1e-9, abs=1e-12)
+        # -0.53 and -0.34 against -1.91 and -1.81 measured (the 1 s altitude skill is far lower
+        # in the first half): a tuner that ignored scored_on would be off by over 1.4
+        assert abs(m - everywhere) > 0.1
