@@ -355,9 +355,22 @@ def _vertical_start(st, cell, names, fit_keys, other) -> list[str]:
         "Disclosure: this row was built in session 6 after seeing the motion-capture reference, which is scored on "
         "TU Delft, a held-out flight, and the held-out altitude skill of a few hand-picked variances. The rule "
         "that now chooses the variances reads the fit flight only; its grid was widened once, r up to 1e-2 m² "
-        "from 1e-3 m², after a first held-out run of the same rule on the narrower grid (1 s: +0.19 / +0.13, "
-        "scratch), because the choice sat on its edge; it sits on the new edge too, and no further widening was "
-        "tried.", ""]
+        "from 1e-3 m², after a first held-out run of the same rule on the narrower grid (scratch, not on this page), because "
+        "the choice sat on its edge; it sits on the new edge too, and no further widening was tried.", ""]
+
+
+def _default_gain_sentence(st, names) -> str:
+    """Whether the CLI's filter gain is still IST EXP_C's (all its airborne samples, two digits)."""
+    from aerostat_uav.attitude_estimate import DEFAULT_GAIN
+
+    text = (f"The package's default, `attitude_estimate.DEFAULT_GAIN` (what `aerostat-sim validate --logged-attitude "
+            f"firmware` uses), is k = {DEFAULT_GAIN.roll:.2f} / {DEFAULT_GAIN.pitch:.2f} s⁻¹")
+    found = [g for g in st.get("estimator_gains", {}).values() if g is not None and math.isinf(g.until_s)]
+    if not found:
+        return text + "."
+    same = (round(found[0].roll, 2), round(found[0].pitch, 2)) == (DEFAULT_GAIN.roll, DEFAULT_GAIN.pitch)
+    return text + (f": {names['EXP_C']}'s in this run." if same else f": **not** this run's {names['EXP_C']} gain; "
+                   "update it.")
 
 
 def _attitude_sensor(st, cell, names, fit_keys, other) -> list[str]:
@@ -398,7 +411,7 @@ def _attitude_sensor(st, cell, names, fit_keys, other) -> list[str]:
         "*all*'s, not refitted. Roll 0.25 s " + vs("roll_deg", 0.25) + "; 0.5 s " + vs("roll_deg", 0.5)
         + "; pitch 0.25 s " + vs("pitch_deg", 0.25) + "; 0.5 s " + vs("pitch_deg", 0.5)
         + f". Over the eight attitude targets it changes the skill by {_span(att)} ({_better(att)}); it meets "
-        f"{n} of 12.", "",
+        f"{n} of 12.", "", _default_gain_sentence(st, names), "",
         "Disclosure: this row too was built in session 6 after held-out attitude numbers of the filter with a "
         "few gains had been seen (scratch); the gain now comes from the rule above, and the headline changed to "
         "this row with it: *all* with every onboard sensor the two families share.", ""]

@@ -650,6 +650,10 @@ def render_user(L, *, beats, best_alt, dec, fit_keys, fitname, names, other, rm,
           "dynamics: do not quote them as physical properties. Standard errors are lower bounds.",
           "- **Across airframes**: fitted parameters carry over with a cost (altitude error about doubles); "
           "constant moments (trim, CG) are per airframe and must not be carried over.",
+          "- **The logs are the firmware's estimates**: the logged roll and pitch are its complementary filter of "
+          "gyro and accelerometer (`attitude_estimate`, `docs/attitude-estimate.md`), and the logged altitude's "
+          "slope is a poor vertical speed (`vertical_speed`); model both when scoring a forecast against a log "
+          "(`aerostat-sim validate --logged-attitude firmware --start-vz accelerometer`; §3b).",
           "- **Still unexplained**: why the attitude responds so much less to PWM differences than the model "
           "predicts (inertia at its bound with or without a CG moment); the structured residual left after the "
           "diagnosis; and the aerostat itself, of which no flight exists here.", ""]
