@@ -6,7 +6,10 @@ Times one prediction of every scored window (windows every 0.25 s, 100 Hz grid, 
 with the plain model (``fitting.predict_windows``), the moment observer's disturbance held
 (``moment_observer.predict_windows_disturbed``) and reverting to its slow mean
 (``disturbance_forecast``, τ 0.25 / 0.1 s), and the cost of estimating the disturbance itself
-(``moment_observer.disturbance_acceleration``, 0.5 s and 3 s memories). Each figure is the
+(``moment_observer.disturbance_acceleration``, 0.5 s and 3 s memories), and the two sensor
+models of the headline row: the accelerometer-aided vertical speed over the whole flight
+(``vertical_speed.accelerometer_vertical_speed``, one setting and the tuner's grid batched) and
+the firmware filter applied to the held prediction (``attitude_estimate.estimated_angles``). Each figure is the
 median wall time and the median CPU time of this process over ``--repeat`` runs, after a
 warm-up of every path, with the machine and the load (``os.getloadavg`` before and after). Measurements, not
 tests: no target is set for them; a forecast that costs more than the held one must say so.
@@ -15,6 +18,7 @@ tests: no target is set for them; a forecast that costs more than the held one m
 from __future__ import annotations
 
 import argparse
+import itertools
 import os
 import platform
 import sys
@@ -25,7 +29,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # scripts/bench_simulation.py's timer
 
 from aerostat_uav import disturbance_forecast as dfc  # noqa: E402
-from aerostat_uav import fitting, moment_observer as mo, presets  # noqa: E402
+from aerostat_uav import attitude_estimate as ae, fitting, moment_observer as mo, presets  # noqa: E402
+from aerostat_uav import vertical_speed as vsp  # noqa: E402
 from aerostat_uav.fitting.scoring import score_windows  # noqa: E402
 from aerostat_uav.logs import read_log  # noqa: E402
 from bench_simulation import timed  # noqa: E402  (scripts/: the same median wall and CPU timer)
@@ -46,6 +51,9 @@ def main(argv=None):
     n, starts = score_windows(s, args.horizon, 0.25)
     fast = mo.disturbance_acceleration(vehicle, s, starts)
     slow = dfc.slow_disturbance(vehicle, s, starts, fast, 3.0)
+    a_up, tilt = vsp.world_up_acceleration(s, log), ae.accelerometer_tilt(s, log)
+    grid = [vsp.VerticalNoise(*p) for p in itertools.product(*vsp.NOISE_GRID)]
+    held = mo.predict_windows_disturbed(vehicle, s, starts, n, fast, True)
     print(f"{platform.platform()}, {os.cpu_count()} CPUs; python {platform.python_version()}; "
           f"load {os.getloadavg()[0]:.2f}")
     print(f"{LOG.name}: {starts.size} windows of {n} steps ({args.horizon:g} s at 100 Hz)")
@@ -56,6 +64,10 @@ def main(argv=None):
             vehicle, s, starts, n, fast, True, toward=slow, decay_s=(0.25, 0.1)),
         "disturbance estimate, 0.5 s memory": lambda: mo.disturbance_acceleration(vehicle, s, starts),
         "disturbance estimate, 3 s memory": lambda: mo.disturbance_acceleration(vehicle, s, starts, 3.0),
+        f"vertical speed filter, whole flight ({s.t.size} samples)": lambda: vsp.accelerometer_vertical_speed(
+            s, a_up, vsp.DEFAULT_NOISE),
+        f"  the same, {len(grid)} settings batched": lambda: vsp.accelerometer_vertical_speed(s, a_up, grid),
+        "firmware filter on the held prediction": lambda: ae.estimated_angles(held, s, starts, tilt, ae.DEFAULT_GAIN),
     }
     for fn in rows.values():  # every path once first: the first calls fill the package's caches
         fn()
