@@ -59,11 +59,12 @@ from . import state_estimator as se
 from . import vertical_speed as vs
 from .fitting import (BASELINE_STAGES, LogSeries, apply_parameters, fit, measured_windows, prepare, score,
                       window_starts)
-from .fitting.series import last_sample_index
+from .fitting.series import DERIVATIVE_WINDOW_S, last_sample_index
 from .skill import HORIZONS_S, TRIM_PARAMETERS
+from .validation import ParameterError
 
 __all__ = ["DIFFERENTIAL_LAG_S", "VARIANTS", "TARGETS", "KALMAN_ROWS", "ALL", "ALL_KALMAN", "LIKELIHOOD_ONLY",
-           "NO_GYRO", "KALMAN_PROBES", "REVERTING", "REVERTING_KALMAN", "IN_SAMPLE", "WINDOW_MEAN", "REFERENCES", "ALL_ACCEL", "ALL_SENSORS", "VERTICAL_PROBES", "MOCAP_START", "estimator_gain", "mocap_vertical_speed", "differential_lag", "with_gyro_rates", "residual_correlations", "study"]
+           "NO_GYRO", "KALMAN_PROBES", "REVERTING", "REVERTING_KALMAN", "IN_SAMPLE", "WINDOW_MEAN", "REFERENCES", "ALL_ACCEL", "ALL_SENSORS", "VERTICAL_PROBES", "ATTITUDE_PROBES", "MOCAP_START", "estimator_gain", "mocap_vertical_speed", "differential_lag", "with_gyro_rates", "residual_correlations", "study"]
 
 #: Time constant of the differential-lag probe [s]: within the 0.03-0.1 s that the 1.5-6 Hz
 #: phase of docs/attitude-residual.md §1 would allow.
@@ -95,6 +96,10 @@ VARIANTS = ("baseline", "rotor_asymmetry carried", "baseline + segment trim", "o
             "all, accelerometer start + the firmware's attitude estimate",
             "probe: all, accelerometer vertical speed in the start state only",
             "probe: all, accelerometer vertical speed in the vertical observer only",
+            "probe: the firmware filter with a level tilt (θ_acc = 0)",
+            "probe: the firmware filter on the prediction only (logged rates kept)",
+            "probe: the firmware filter at twice its gain",
+            "probe: the firmware filter at four times its gain",
             "reference: all, start vertical speed from the motion capture",
             "reference: all, fitted on the flight scored (in sample)",
             "reference: all, each window's own mean disturbance (reads the window)")
@@ -122,6 +127,14 @@ ALL_SENSORS = "all, accelerometer start + the firmware's attitude estimate"
 #: what each is worth. Probes, never a target's best.
 VERTICAL_PROBES = ("probe: all, accelerometer vertical speed in the start state only",
                    "probe: all, accelerometer vertical speed in the vertical observer only")
+#: What the :data:`ALL_SENSORS` row's gain over :data:`ALL_ACCEL` rests on (review finding): the
+#: accelerometer's tilt replaced by level, the filter on the prediction without the airframe's
+#: rates, and the gain doubled and quadrupled (a pull towards level stronger than the firmware's,
+#: which no sensor explains). Probes on the scored flight, never a target's best.
+ATTITUDE_PROBES = ("probe: the firmware filter with a level tilt (θ_acc = 0)",
+                   "probe: the firmware filter on the prediction only (logged rates kept)",
+                   "probe: the firmware filter at twice its gain",
+                   "probe: the firmware filter at four times its gain")
 #: A reference where the scored log has a motion capture (TU Delft): the *all* model with the
 #: start vertical speed from the tracker's altitude (trailing slope), scored as every row on
 #: the navdata altitude. An external sensor, no onboard forecast: it shows what the start
@@ -249,9 +262,13 @@ def estimator_gain(k, o, series: dict, logs: dict, segments: dict):
     fit flight where it logs a gyro (all its airborne samples), else on the scored flight's own
     samples up to the end of its calibration segment (calibrate, then forecast: what a user
     would do with a drone whose firmware is the same), else None."""
-    for key, until in ((k, None), (o, float(series[o].t[segments[o][1] - 1] - series[o].t[0]))):
-        if with_gyro_rates(series[key], logs[key]) is not None and ae.accelerometer_tilt(series[key], logs[key]) is not None:
+    # The centred rates at a sample read half their window ahead: stop that much before the segment's end.
+    end = float(series[o].t[segments[o][1] - 1] - series[o].t[0]) - DERIVATIVE_WINDOW_S / 2
+    for key, until in ((k, None), (o, end)):
+        try:
             return ae.identify_gain(series[key], logs[key], until_s=until)
+        except ParameterError:  # no gyro or accelerometer there, or too few samples
+            continue
     return None
 
 
@@ -334,6 +351,14 @@ def _pair_rows(k, o, s_o, series, baselines, preset, segments, fits, flight_fits
                 sensed = trim_calibration.excluding(ae.airframe_rates(s_acc, tilt, gain), segments[o])
                 rows += _rows(ALL_SENSORS, k, every, sensed, valid,
                               scorer=lambda h: ae.score_observed(every, sensed, tilt, gain, h, valid))
+                level = np.zeros_like(tilt)
+                flat = trim_calibration.excluding(ae.airframe_rates(s_acc, level, gain), segments[o])
+                probes = [(flat, level, gain), (aided, tilt, gain)] + [
+                    (trim_calibration.excluding(ae.airframe_rates(s_acc, tilt, g), segments[o]), tilt, g)
+                    for g in ((2 * gain[0], 2 * gain[1]), (4 * gain[0], 4 * gain[1]))]
+                for label, (s_p, t_p, g_p) in zip(ATTITUDE_PROBES, probes):
+                    rows += _rows(label, k, every, s_p, valid, scorer=lambda h, s_p=s_p, t_p=t_p, g_p=g_p:
+                                  ae.score_observed(every, s_p, t_p, g_p, h, valid))
     if references:  # the motion capture's start speed; the scored flight's own all-model; each window's own disturbance
         s_mocap = mocap_vertical_speed(s_o, logs[o]) if s_o.causal else None
         if s_mocap is not None:

@@ -14,7 +14,7 @@ from aerostat_uav import state_estimator
 from aerostat_uav.disturbance_forecast import DECAYS_S
 from aerostat_uav import vertical_speed
 from aerostat_uav.attitude_skill import (ALL, ALL_ACCEL, ALL_KALMAN, ALL_SENSORS, DIFFERENTIAL_LAG_S, MOCAP_START,
-                                         VERTICAL_PROBES, GROUND_KEY, GYRO_NOISE_KEY, IN_SAMPLE,
+                                         VERTICAL_PROBES, ATTITUDE_PROBES, GROUND_KEY, GYRO_NOISE_KEY, IN_SAMPLE,
                                          KALMAN_ROWS, KALMAN_PROBES, LIKELIHOOD_ONLY, NO_GYRO, REFERENCES, REVERTING,
                                          REVERTING_KALMAN, TARGETS, VARIANTS, VERTICAL_REFIT, WINDOW_MEAN)
 
@@ -162,7 +162,8 @@ def best_cells(study, fit_keys):
     the :data:`REFERENCES`: they are no forecast; not the vertical-speed probes, which split one row)."""
     out = {}
     for r in study["rows"]:
-        if r["model"] in KALMAN_PROBES or r["model"] in REFERENCES or r["model"] in VERTICAL_PROBES:
+        if (r["model"] in KALMAN_PROBES or r["model"] in REFERENCES or r["model"] in VERTICAL_PROBES
+                or r["model"] in ATTITUDE_PROBES):
             continue
         key = (r["fitted_on"], r["channel"], round(r["horizon_s"], 3))
         if key[1] in TARGETS and key[2] in TARGETS[key[1]] and r["skill"] > out.get(key, (-math.inf, ""))[0]:
@@ -411,7 +412,21 @@ def _attitude_sensor(st, cell, names, fit_keys, other) -> list[str]:
         "*all*'s, not refitted. Roll 0.25 s " + vs("roll_deg", 0.25) + "; 0.5 s " + vs("roll_deg", 0.5)
         + "; pitch 0.25 s " + vs("pitch_deg", 0.25) + "; 0.5 s " + vs("pitch_deg", 0.5)
         + f". Over the eight attitude targets it changes the skill by {_span(att)} ({_better(att)}); it meets "
-        f"{n} of 12.", "", _default_gain_sentence(st, names), "",
+        f"{n} of 12.", "",
+        "What that gain rests on (probes, scored on the held-out flight; never a target's best), roll / pitch at "
+        "0.5 s: " + "; ".join(f"*{p}* " + ", ".join(
+            f"{_sk(cell.get((k, p, 'roll_deg', 0.5), math.nan))} / {_sk(cell.get((k, p, 'pitch_deg', 0.5), math.nan))}"
+            f" fitted on {names[k]}" for k in fit_keys) for p in ATTITUDE_PROBES)
+        + " (the row itself: " + ", ".join(
+            f"{_sk(cell.get((k, ALL_SENSORS, 'roll_deg', 0.5), math.nan))} / "
+            f"{_sk(cell.get((k, ALL_SENSORS, 'pitch_deg', 0.5), math.nan))} fitted on {names[k]}" for k in fit_keys)
+        + "). The accelerometer's tilt in flight is near level, so a level tilt scores like the real one: the "
+        "forecast gains from the pull of the logged angle towards level, which the filter's gain, measured "
+        "independently on two airframes, sets. A stronger pull than the firmware's scores better still on "
+        "some cells; no sensor explains that part. It is what the firmware's closed attitude loop does to the "
+        "airframe within a window, which a replay of its PWM misses, or a restoring moment the model lacks; "
+        "these flights cannot tell the two apart, and the gain is not tuned on it.", "",
+        _default_gain_sentence(st, names), "",
         "Disclosure: this row too was built in session 6 after held-out attitude numbers of the filter with a "
         "few gains had been seen (scratch); the gain now comes from the rule above, and the headline changed to "
         "this row with it: *all* with every onboard sensor the two families share.", ""]

@@ -340,3 +340,30 @@ def test_tud_gain_changes_only_roll_and_pitch(tud):
         assert got["channels"][c]["rmse_hold"] == ref["channels"][c]["rmse_hold"]  # the same windows
     for c in set(ref["channels"]) - {"roll_deg", "pitch_deg"}:
         assert got["channels"][c] == ref["channels"][c], c
+
+
+def test_the_pair_gain_comes_from_the_fit_flights_gyro_else_the_scored_flights_segment():
+    """attitude_skill.estimator_gain (docs/validation.md §3b): the fit flight's gyro over all of it
+    where it has one; else the scored flight's own samples up to its calibration segment's end,
+    less half the centred derivative's window (that rate reads ahead); else None."""
+    import dataclasses
+
+    from aerostat_uav.attitude_skill import estimator_gain
+    from aerostat_uav.fitting.series import DERIVATIVE_WINDOW_S
+
+    fit_s, fit_log, _ = _planted(seed=3, gain=(0.3, 0.3))
+    scored_s, scored_log, _ = _planted(seed=5, gain_after=(1.5, 1.5), after_s=20.0)
+    no_gyro = types.SimpleNamespace(data=fit_log.data.drop(columns=["gyro_x_dps", "gyro_y_dps"]))
+    series = {"F": fit_s, "S": scored_s}
+    segments = {"F": (100, 400), "S": (1500, 1800)}  # the scored one ends at 17.99 s, before the change
+    g = estimator_gain("F", "S", series, {"F": fit_log, "S": scored_log}, segments)
+    assert g == ae.identify_gain(fit_s, fit_log) and math.isinf(g.until_s)
+    assert g.roll == pytest.approx(0.3, rel=0.05)  # the fit flight's own gain, not the scored one's
+    g = estimator_gain("F", "S", series, {"F": no_gyro, "S": scored_log}, segments)
+    until = scored_s.t[1799] - scored_s.t[0] - DERIVATIVE_WINDOW_S / 2
+    assert g.until_s == pytest.approx(until)
+    assert g == ae.identify_gain(scored_s, scored_log, until_s=until)
+    assert g.roll == pytest.approx(K_TRUE[0], rel=0.05)  # before the change: never the scored windows'
+    assert estimator_gain("F", "S", series, {"F": no_gyro, "S": types.SimpleNamespace(
+        data=scored_log.data.drop(columns=["gyro_x_dps", "gyro_y_dps"]))}, segments) is None
+    assert dataclasses.is_dataclass(scored_s)

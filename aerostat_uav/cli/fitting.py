@@ -217,7 +217,8 @@ START_VZ_NOTE = ("start vertical speed: the logged altitude and accelerometer fu
 
 #: What ``validate --logged-attitude firmware`` does, as printed.
 FIRMWARE_NOTE = ("logged roll and pitch: the firmware's complementary filter of the model's rates and the "
-                 "accelerometer's tilt (attitude_estimate, gain attitude_estimate.DEFAULT_GAIN)")
+                 "accelerometer's tilt (attitude_estimate, gain attitude_estimate.DEFAULT_GAIN, identified on "
+                 "IST EXP_C: in sample on that log)")
 
 
 def _logged_attitude_json(args):
