@@ -395,6 +395,10 @@ def _attitude_sensor(st, cell, names, fit_keys, other) -> list[str]:
 
     targets = [(c, h) for c, hs in TARGETS.items() for h in hs]
     n = sum(cell.get((k, ALL_SENSORS, c, h), math.nan) > 0 for k in fit_keys for c, h in targets)
+    half = [(k, c) for k in fit_keys for c in ATT]
+    stronger = sum(cell.get((k, ATTITUDE_PROBES[3], c, 0.5), math.nan) > cell.get((k, ALL_SENSORS, c, 0.5), math.nan)
+                   for k, c in half)
+    strong_met = sum(cell.get((k, ATTITUDE_PROBES[3], c, 0.5), math.nan) > 0 for k, c in half)
     att = _gain(cell, fit_keys, ALL_SENSORS, ALL_ACCEL, [(c, h) for c, h in targets if c != "altitude_m"])
     return [
         "**The logged attitude is the firmware's estimate.** The navdata roll and pitch are a complementary "
@@ -422,8 +426,9 @@ def _attitude_sensor(st, cell, names, fit_keys, other) -> list[str]:
             f"{_sk(cell.get((k, ALL_SENSORS, 'pitch_deg', 0.5), math.nan))} fitted on {names[k]}" for k in fit_keys)
         + "). The accelerometer's tilt in flight is near level, so a level tilt scores like the real one: the "
         "forecast gains from the pull of the logged angle towards level, which the filter's gain, measured "
-        "independently on two airframes, sets. A stronger pull than the firmware's scores better still on "
-        "some cells; no sensor explains that part. It is what the firmware's closed attitude loop does to the "
+        "independently on two airframes, sets. A stronger pull than the firmware's scores better still: at four "
+        f"times the gain on {stronger} of the four 0.5 s attitude cells, meeting {strong_met} of them; no sensor "
+        "explains that part. It is what the firmware's closed attitude loop does to the "
         "airframe within a window, which a replay of its PWM misses, or a restoring moment the model lacks; "
         "these flights cannot tell the two apart, and the gain is not tuned on it.", "",
         _default_gain_sentence(st, names), "",
