@@ -117,19 +117,30 @@ def test_score_against_hold_scores_any_predictor_as_score_does():
     assert plain == fitting.score(v, s, 0.5, reference="hold")
 
 
-def test_validate_with_the_accelerometer_start_matches_the_library(capsys):
+TUD_LOG = Path(__file__).resolve().parents[1] / "flightdata" / "ardrone2_tud" / "exp2020-07-24_3.csv"
+
+
+def _tud_and_cli(argv):
+    """The repository's TU Delft flight (log, causal series with the preset's voltage) and the exit
+    status of ``validate`` on it with ``argv``; the log's known time-gap warning silenced."""
     import warnings
 
-    from aerostat_uav import vertical_speed as vsp
     from aerostat_uav.logs.datapaths import load_flight
 
-    path = Path(__file__).resolve().parents[1] / "flightdata" / "ardrone2_tud" / "exp2020-07-24_3.csv"
     v = au.presets.get("ardrone2_measured")
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # the log's time-gap note
+        warnings.simplefilter("ignore")
         log = load_flight("tud/exp2020-07-24_3")
         s = fitting.prepare(log, battery_v=v.battery.voltage_v, causal=True)
-        assert main(["validate", str(path), "--horizon", "1", "--start-vz", "accelerometer", "--json"]) == 0
+        code = main(["validate", str(TUD_LOG), *argv])
+    return v, log, s, code
+
+
+def test_validate_with_the_accelerometer_start_matches_the_library(capsys):
+    from aerostat_uav import vertical_speed as vsp
+
+    v, log, s, code = _tud_and_cli(["--horizon", "1", "--start-vz", "accelerometer", "--json"])
+    assert code == 0
     obj = json.loads(capsys.readouterr().out)
     assert obj["start_vertical_speed"] == {"source": "accelerometer", **vsp.DEFAULT_NOISE._asdict()}
     aided = vsp.with_accelerometer_vz(s, log, vsp.DEFAULT_NOISE)
@@ -146,19 +157,11 @@ def test_the_accelerometer_start_on_a_log_without_one_is_one_line_and_exits_2(ca
 
 
 def test_validate_with_the_firmware_attitude_matches_the_library(capsys):
-    import warnings
-
     from aerostat_uav import attitude_estimate as ae, moment_observer as mo
-    from aerostat_uav.logs.datapaths import load_flight
 
-    path = Path(__file__).resolve().parents[1] / "flightdata" / "ardrone2_tud" / "exp2020-07-24_3.csv"
-    v = au.presets.get("ardrone2_measured")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # the log's time-gap note
-        log = load_flight("tud/exp2020-07-24_3")
-        s = fitting.prepare(log, battery_v=v.battery.voltage_v, causal=True)
-        assert main(["validate", str(path), "--horizons", "0.5", "--disturbance", "held",
-                     "--logged-attitude", "firmware", "--json"]) == 0
+    v, log, s, code = _tud_and_cli(["--horizons", "0.5", "--disturbance", "held", "--logged-attitude", "firmware",
+                                    "--json"])
+    assert code == 0
     obj = json.loads(capsys.readouterr().out)
     assert obj["logged_attitude"] == {"model": "firmware", "gain_roll": ae.DEFAULT_GAIN.roll,
                                       "gain_pitch": ae.DEFAULT_GAIN.pitch}
