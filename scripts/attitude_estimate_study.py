@@ -84,7 +84,8 @@ def ist_gains():
     until = float(s.t[b - 1] - s.t[0])  # last sample of the segment [s after the series' start]
     out = {"all": attitude_estimate.identify_gain(s, log),
            "segment": attitude_estimate.identify_gain(s, log, until_s=until),
-           "segment_s": (float(s.t[a] - s.t[0]), until), "airborne": int(s.airborne.sum())}
+           "segment_s": (float(s.t[a] - s.t[0]), until), "airborne": int(s.airborne.sum()),
+           "jackknife": block_jackknife(s, log)}
     for key in ("all", "segment"):
         g = out[key]
         print(f"EXP_C k ({key}): roll {g.roll:.3f} 1/s (R² {g.r2_roll:.2f}), pitch {g.pitch:.3f} 1/s "
@@ -92,7 +93,28 @@ def ist_gains():
     return out
 
 
-# --------------------------------------------------------------------------- 2. TUD OptiTrack
+#: Block length of the jackknife of k [s]: the regression's residual is correlated over a few
+#: tenths of a second (the accelerometer's trailing mean, the gyro's drift), so one-sample
+#: deletes would understate the spread.
+JACKKNIFE_BLOCK_S = 1.0
+
+
+def block_jackknife(s, log) -> dict:
+    """Delete-one-block jackknife of k over the airborne samples (blocks of JACKKNIFE_BLOCK_S):
+    the standard error per axis [1/s] and the number of blocks (Künsch 1989, Ann. Stat. 17(3))."""
+    idx = np.flatnonzero(s.airborne)
+    m = int(round(JACKKNIFE_BLOCK_S / s.dt))
+    blocks = [idx[i:i + m] for i in range(0, idx.size - m + 1, m)]
+    ks = []
+    for blk in blocks:
+        keep = s.airborne.copy()
+        keep[blk] = False
+        g = attitude_estimate.identify_gain(s, log, valid=keep)
+        ks.append((g.roll, g.pitch))
+    ks = np.array(ks)
+    n = len(blocks)
+    se = np.sqrt((n - 1) / n * ((ks - ks.mean(axis=0)) ** 2).sum(axis=0))
+    return {"se_roll": float(se[0]), "se_pitch": float(se[1]), "blocks": n}
 
 def locate_original() -> tuple[Path, bool]:
     """The checked original of the TUD experiment: the fetched data folder, then the shared
@@ -305,7 +327,10 @@ def render(ist, tud, seconds, commit):
         for key, label in (("all", "all airborne"), ("segment", f"airborne, t ≤ {b:.2f} s")):
             g = ist[key]
             L.append(f"| {label} ({g.samples}) | {g.roll:.2f} | {g.r2_roll:.2f} | {g.pitch:.2f} | {g.r2_pitch:.2f} |")
-        L.append("")
+        j = ist["jackknife"]
+        L += ["", f"The spread of the all-airborne k: a delete-one-block jackknife over {j['blocks']} blocks of "
+              f"{JACKKNIFE_BLOCK_S:g} s (Künsch 1989) gives a standard error of {j['se_roll']:.2f} 1/s in roll and "
+              f"{j['se_pitch']:.2f} 1/s in pitch.", ""]
     if tud is None:
         L += ["## 2. TU Delft exp2020-07-24_3", "", "Not run: the flight or its original could not be loaded.", ""]
         return "\n".join(L) + "\n"
@@ -384,7 +409,8 @@ def render(ist, tud, seconds, commit):
                  f"roll and {diff[1]:.2f} 1/s in pitch: the numbers are consistent with the same firmware gain per axis on "
                  f"both drones (roll {min(kr, ga.roll, gs.roll):.2f}–{max(kr, ga.roll, gs.roll):.2f}, pitch "
                  f"{min(kp, ga.pitch, gs.pitch):.2f}–{max(kp, ga.pitch, gs.pitch):.2f} 1/s), and cannot resolve "
-                 "a difference smaller than that. ")
+                 "a difference smaller than that; IST EXP_C's own block-jackknife standard errors are "
+                 f"{ist['jackknife']['se_roll']:.2f} (roll) and {ist['jackknife']['se_pitch']:.2f} 1/s (pitch). ")
     drift = (d["fine"]["roll"] * d["std_acc_minus_nav"][0], d["fine"]["pitch"] * d["std_acc_minus_nav"][1])
     text += ("For a forecast, the logged angle drifts by k (θ_acc − θ_log) per second, a drift no moment on the "
              f"airframe makes: on this flight θ_acc − θ_log has a standard deviation of "
