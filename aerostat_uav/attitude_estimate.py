@@ -35,18 +35,18 @@ from typing import NamedTuple
 import numpy as np
 
 from . import moment_observer as mo
-from .fitting import LogSeries, score_against_hold
-from .fitting.series import last_sample_index
+from .fitting import LogSeries, predict_windows, score_against_hold
+from .fitting.series import logged_columns
+from .logs.format import ACCELEROMETER_COLUMNS
 from .validation import ParameterError
 
 __all__ = ["TILT_MEAN_S", "EstimatorGain", "DEFAULT_GAIN", "accelerometer_tilt", "identify_gain", "airframe_rates",
-           "estimated_angles", "score_observed"]
+           "estimated_angles", "score_through_filter"]
 
 #: Length of the trailing mean of the accelerometer's tilt [s]: the accelerometer shakes with the
 #: rotors (tenths of g from sample to sample); a tenth of a second averages that out at a lag
 #: the filter's time constant (1/k ≈ 2 s) does not notice.
 TILT_MEAN_S = 0.1
-_ACC = ("acc_x_mps2", "acc_y_mps2", "acc_z_mps2")
 _GYRO = ("gyro_x_dps", "gyro_y_dps")
 
 
@@ -70,12 +70,13 @@ DEFAULT_GAIN = EstimatorGain(0.65, 0.49)
 
 def accelerometer_tilt(s: LogSeries, log) -> np.ndarray | None:
     """The accelerometer's roll and pitch tilt on ``s``'s grid [rad], (n, 2), or None without an
-    accelerometer: the last logged sample at or before each grid time, then a trailing mean over
-    :data:`TILT_MEAN_S` (causal)."""
-    if not all(c in log.data for c in _ACC):
+    accelerometer: the log's samples by the series' rule (``fitting.series.logged_columns``: on a
+    causal series the last one at or before each grid time), then a trailing mean over
+    :data:`TILT_MEAN_S`."""
+    f = logged_columns(s, log, ACCELEROMETER_COLUMNS)
+    if f is None:
         return None
-    last = last_sample_index(log.data["t_s"].to_numpy(float), s.t)
-    fx, fy, fz = (log.data[c].to_numpy(float)[last] for c in _ACC)
+    fx, fy, fz = f.T
     tilt = np.column_stack([np.arctan2(-fy, -fz), np.arctan2(fx, np.hypot(fy, fz))])
     if not np.isfinite(tilt).any():
         return None
@@ -97,13 +98,13 @@ def identify_gain(s: LogSeries, log, until_s: float | None = None, valid=None) -
     the identification's, as every fit's). Raises ``ParameterError`` without a gyro, an
     accelerometer or enough samples.
     """
-    if not all(c in log.data for c in _GYRO):
+    gyro = logged_columns(s, log, _GYRO)
+    if gyro is None:
         raise ParameterError(f"log {s.name!r} logs no gyro ({', '.join(_GYRO)}): k needs one")
+    gyro = np.radians(gyro)
     tilt = accelerometer_tilt(s, log)
     if tilt is None:
-        raise ParameterError(f"log {s.name!r} logs no accelerometer ({', '.join(_ACC)})")
-    t_src = log.data["t_s"].to_numpy(float)
-    gyro = np.column_stack([np.interp(s.t, t_src, np.radians(log.data[c].to_numpy(float))) for c in _GYRO])
+        raise ParameterError(f"log {s.name!r} logs no accelerometer ({', '.join(ACCELEROMETER_COLUMNS)})")
     use = (s.airborne if valid is None else np.asarray(valid, bool)).copy()
     if until_s is not None:
         use &= (s.t - s.t[0]) <= until_s
@@ -164,10 +165,15 @@ def estimated_angles(pred: np.ndarray, s: LogSeries, starts, tilt: np.ndarray, g
     return out
 
 
-def score_observed(vehicle, s: LogSeries, tilt: np.ndarray, gain, horizon_s: float, valid=None) -> dict:
-    """``fitting.score(..., reference="hold")`` of the moment observer's prediction (vertical too)
-    seen through the firmware's filter: ``s`` should carry the airframe's rates
-    (:func:`airframe_rates`), and each window's roll and pitch are :func:`estimated_angles`."""
-    return score_against_hold(s, horizon_s, None, lambda starts, n: estimated_angles(
-        mo.predict_windows_observed(vehicle, s, starts, n, vertical=True, valid=valid), s, starts, tilt, gain),
-        attitude_estimate_gain=tuple(float(g) for g in gain[:2]))
+def score_through_filter(vehicle, s: LogSeries, tilt: np.ndarray, gain, horizon_s: float, observer: bool = True,
+                         valid=None) -> dict:
+    """``fitting.score(..., reference="hold")`` of the prediction seen through the firmware's
+    filter: the moment observer's (vertical too; ``valid`` as its), or with ``observer=False`` the
+    plain model's. ``s`` should carry the airframe's rates (:func:`airframe_rates`); each
+    window's roll and pitch are :func:`estimated_angles`."""
+    def predict(starts, n):
+        pred = (mo.predict_windows_observed(vehicle, s, starts, n, vertical=True, valid=valid) if observer
+                else predict_windows(vehicle, s, starts, n))
+        return estimated_angles(pred, s, starts, tilt, gain)
+
+    return score_against_hold(s, horizon_s, None, predict, attitude_estimate_gain=tuple(float(g) for g in gain[:2]))

@@ -37,7 +37,10 @@ The variants (:data:`VARIANTS`, in the page's order):
   on the fit flight's in-sample skill), instead of held;
 * the *all* model with each window's start vertical speed from the altitude and the logged
   accelerometer (``vertical_speed``; the filter's variances chosen on the fit flight's in-sample
-  altitude skill), :data:`ALL_ACCEL`;
+  altitude skill), :data:`ALL_ACCEL`, with the two :data:`VERTICAL_PROBES` that split it; and
+  that with the logged roll and pitch modelled as the firmware's complementary filter
+  (``attitude_estimate``), :data:`ALL_SENSORS`, with the :data:`ATTITUDE_PROBES` of what its
+  gain rests on;
 * references, no forecasts (:data:`REFERENCES`): the *all* model with the start vertical speed
   from a motion capture where the scored log has one (:data:`MOCAP_START`), the *all* model
   fitted on the flight scored itself (in sample), and the *all* model given each window's own
@@ -59,7 +62,7 @@ from . import state_estimator as se
 from . import vertical_speed as vs
 from .fitting import (BASELINE_STAGES, LogSeries, apply_parameters, fit, measured_windows, prepare, score,
                       window_starts)
-from .fitting.series import DERIVATIVE_WINDOW_S, last_sample_index
+from .fitting.series import DERIVATIVE_WINDOW_S, logged_columns
 from .skill import HORIZONS_S, TRIM_PARAMETERS
 from .validation import ParameterError
 
@@ -175,15 +178,8 @@ def with_gyro_rates(s: LogSeries, log) -> LogSeries | None:
     """``s`` with its body rates from the log's gyro columns (``gyro_*_dps``), or None without them."""
     cols = [f"gyro_{a}_dps" for a in "xyz"]
     if not all(c in log.data for c in cols) or not np.isfinite(log.data[cols].to_numpy(float)).all():
-        return None
-    t_src = log.data["t_s"].to_numpy(float)
-    gyro = [np.radians(log.data[c].to_numpy(float)) for c in cols]
-    if s.causal:  # the last gyro sample at or before each grid time, as the causal series holds its channels
-        last = last_sample_index(t_src, s.t)
-        rates = np.column_stack([g[last] for g in gyro])
-    else:
-        rates = np.column_stack([np.interp(s.t, t_src, g) for g in gyro])
-    return dataclasses.replace(s, rates=rates)
+        return None  # a gyro with gaps would start windows from NaN rates
+    return dataclasses.replace(s, rates=np.radians(logged_columns(s, log, cols)))
 
 
 def _refit(s: LogSeries, start, extra, inertia: bool, observed: bool):
@@ -275,7 +271,8 @@ def estimator_gain(k, o, series: dict, logs: dict, segments: dict):
 def mocap_vertical_speed(s: LogSeries, log) -> LogSeries | None:
     """``s`` (causal) with its vertical speed from the log's motion-capture altitude
     (``altitude_opti_m``, the TU Delft OptiTrack) by the same trailing slope, or None without one.
-    The altitude itself stays the navdata's: only the start vertical speed changes."""
+    The altitude itself stays the navdata's; the vertical speed series changes, so both the
+    windows' start state and the vertical observer read the tracker's."""
     if "altitude_opti_m" not in log.data or not np.isfinite(log.data["altitude_opti_m"].to_numpy(float)).any():
         return None
     tracked = dataclasses.replace(log, data=log.data.assign(altitude_m=log.data["altitude_opti_m"]))
@@ -350,7 +347,7 @@ def _pair_rows(k, o, s_o, series, baselines, preset, segments, fits, flight_fits
             if gain is not None and tilt is not None:
                 sensed = trim_calibration.excluding(ae.airframe_rates(s_acc, tilt, gain), segments[o])
                 rows += _rows(ALL_SENSORS, k, every, sensed, valid,
-                              scorer=lambda h: ae.score_observed(every, sensed, tilt, gain, h, valid))
+                              scorer=lambda h: ae.score_through_filter(every, sensed, tilt, gain, h, valid=valid))
                 level = np.zeros_like(tilt)
                 flat = trim_calibration.excluding(ae.airframe_rates(s_acc, level, gain), segments[o])
                 probes = [(flat, level, gain), (aided, tilt, gain)] + [
@@ -358,7 +355,7 @@ def _pair_rows(k, o, s_o, series, baselines, preset, segments, fits, flight_fits
                     for g in ((2 * gain[0], 2 * gain[1]), (4 * gain[0], 4 * gain[1]))]
                 for label, (s_p, t_p, g_p) in zip(ATTITUDE_PROBES, probes):
                     rows += _rows(label, k, every, s_p, valid, scorer=lambda h, s_p=s_p, t_p=t_p, g_p=g_p:
-                                  ae.score_observed(every, s_p, t_p, g_p, h, valid))
+                                  ae.score_through_filter(every, s_p, t_p, g_p, h, valid=valid))
     if references:  # the motion capture's start speed; the scored flight's own all-model; each window's own disturbance
         s_mocap = mocap_vertical_speed(s_o, logs[o]) if s_o.causal else None
         if s_mocap is not None:

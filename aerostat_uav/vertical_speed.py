@@ -48,15 +48,14 @@ import numpy as np
 from . import moment_observer as mo
 from .constants import G0
 from .fitting import LogSeries, score_against_hold
-from .fitting.series import last_sample_index
+from .fitting.series import logged_columns
+from .logs.format import ACCELEROMETER_COLUMNS
 from .plant import make_plant_rhs
 from .state_estimator import kalman_filter
 from .validation import ParameterError
 
 __all__ = ["ACCELEROMETER_COLUMNS", "VerticalNoise", "NOISE_GRID", "DEFAULT_NOISE", "score_split", "world_up_acceleration",
            "accelerometer_vertical_speed", "with_accelerometer_vz", "tune_noise"]
-
-ACCELEROMETER_COLUMNS = ("acc_x_mps2", "acc_y_mps2", "acc_z_mps2")
 
 
 class VerticalNoise(NamedTuple):
@@ -83,16 +82,14 @@ DEFAULT_NOISE = VerticalNoise(1e-2, 1e-2, 1e-2)
 def world_up_acceleration(s: LogSeries, log) -> np.ndarray | None:
     """The accelerometer's world-up acceleration on ``s``'s grid [m s⁻²], or None if ``log`` has none.
 
-    The last logged sample at or before each grid time (causal), rotated by the series' roll
-    and pitch [rad]; gravity removed with g = 9.80665 m s⁻². NaN where a column is.
+    The log's samples by the series' rule (``fitting.series.logged_columns``: on a causal series
+    the last one at or before each grid time), rotated by the series' roll and pitch [rad];
+    gravity removed with g = 9.80665 m s⁻². NaN where a column is.
     """
-    if not all(c in log.data for c in ACCELEROMETER_COLUMNS):
+    f = logged_columns(s, log, ACCELEROMETER_COLUMNS)
+    if f is None:
         return None
-    f = [log.data[c].to_numpy(float) for c in ACCELEROMETER_COLUMNS]
-    if not all(np.isfinite(x).any() for x in f):
-        return None
-    last = last_sample_index(log.data["t_s"].to_numpy(float), s.t)
-    fx, fy, fz = (x[last] for x in f)
+    fx, fy, fz = f.T
     phi, theta = s.roll, s.pitch
     down = -np.sin(theta) * fx + np.sin(phi) * np.cos(theta) * fy + np.cos(phi) * np.cos(theta) * fz
     return -down - G0

@@ -204,9 +204,14 @@ def _default_sentence(st, names) -> str:
             f"--disturbance reverting` uses), is τ {d.attitude_decay_s:g} s / {d.vertical_decay_s:g} s, memory "
             f"{d.slow_memory_s:g} s")
     chosen = st["reversions"].get(("EXP_C", REVERTING))
-    if chosen is None:
+    return _still_default(text, None if chosen is None else chosen == d, names)
+
+
+def _still_default(text: str, same: bool | None, names) -> str:
+    """``text`` (a package default named) closed by whether this run on IST EXP_C still finds it:
+    ``same`` None when the run has no such choice."""
+    if same is None:
         return text + "."
-    same = chosen == d
     return text + (f": the choice on {names['EXP_C']} in this run." if same else
                    f": **not** this run's choice on {names['EXP_C']}; update it.")
 
@@ -293,11 +298,7 @@ def _default_noise_sentence(st, names) -> str:
     text = (f"The package's default, `vertical_speed.DEFAULT_NOISE` (what `aerostat-sim validate --start-vz "
             f"accelerometer` uses), is r = {d.r:.0e}, q_w = {d.q_w:.0e}, q_d = {d.q_d:.0e}")
     chosen = st["vertical_noise"].get("EXP_C")
-    if chosen is None:
-        return text + "."
-    same = tuple(map(float, chosen)) == tuple(map(float, d))
-    return text + (f": the choice on {names['EXP_C']} in this run." if same else
-                   f": **not** this run's choice on {names['EXP_C']}; update it.")
+    return _still_default(text, None if chosen is None else tuple(map(float, chosen)) == tuple(map(float, d)), names)
 
 
 def _vertical_start(st, cell, names, fit_keys, other) -> list[str]:
@@ -367,11 +368,8 @@ def _default_gain_sentence(st, names) -> str:
     text = (f"The package's default, `attitude_estimate.DEFAULT_GAIN` (what `aerostat-sim validate --logged-attitude "
             f"firmware` uses), is k = {DEFAULT_GAIN.roll:.2f} / {DEFAULT_GAIN.pitch:.2f} s⁻¹")
     found = [g for g in st.get("estimator_gains", {}).values() if g is not None and math.isinf(g.until_s)]
-    if not found:
-        return text + "."
-    same = (round(found[0].roll, 2), round(found[0].pitch, 2)) == (DEFAULT_GAIN.roll, DEFAULT_GAIN.pitch)
-    return text + (f": {names['EXP_C']}'s in this run." if same else f": **not** this run's {names['EXP_C']} gain; "
-                   "update it.")
+    return _still_default(text, (round(found[0].roll, 2), round(found[0].pitch, 2)) == DEFAULT_GAIN[:2]
+                          if found else None, names)
 
 
 def _attitude_sensor(st, cell, names, fit_keys, other) -> list[str]:

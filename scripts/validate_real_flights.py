@@ -31,7 +31,6 @@ of it. It prints the time of each step.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import platform
 import subprocess

@@ -321,7 +321,7 @@ def tud():
 def test_tud_zero_gain_is_the_moment_observer_score(tud):
     vehicle, s, tilt, ref = tud
     assert tilt is not None and np.isfinite(tilt[s.airborne]).all()
-    got = ae.score_observed(vehicle, s, tilt, (0.0, 0.0), 0.5)
+    got = ae.score_through_filter(vehicle, s, tilt, (0.0, 0.0), 0.5)
     assert got["windows"] == ref["windows"] and got["horizon_s"] == ref["horizon_s"]
     assert got["attitude_estimate_gain"] == (0.0, 0.0)
     assert set(got["channels"]) == set(ref["channels"]) and "roll_deg" in got["channels"]
@@ -332,7 +332,7 @@ def test_tud_zero_gain_is_the_moment_observer_score(tud):
 
 def test_tud_gain_changes_only_roll_and_pitch(tud):
     vehicle, s, tilt, ref = tud
-    got = ae.score_observed(vehicle, s, tilt, (0.55, 0.45), 0.5)
+    got = ae.score_through_filter(vehicle, s, tilt, (0.55, 0.45), 0.5)
     assert got["attitude_estimate_gain"] == (0.55, 0.45)
     for c in ("roll_deg", "pitch_deg"):
         # 10 % (roll) and 9 % (pitch) lower measured; 2 % is far over any rounding

@@ -52,3 +52,36 @@ def test_references_and_probes_are_never_a_targets_best(page):
 def test_an_in_sample_reference_sits_with_the_pair_that_scores_its_flight(page):
     cell = page.skill_cells([_row(IN_SAMPLE, 0.3, fitted_on="B", pair="A")])
     assert cell == {("A", IN_SAMPLE, "roll_deg", 0.5): 0.3}
+
+
+def test_the_firmware_filter_paragraph_prints_its_own_rows_numbers(page):
+    """_attitude_sensor: each number in its place (a swapped row key or pair would print another
+    row's skill), the gains' sources, the met count and the default gain's check."""
+    from aerostat_uav.attitude_estimate import DEFAULT_GAIN, EstimatorGain
+    from aerostat_uav.attitude_skill import ALL_ACCEL, ALL_SENSORS, ATTITUDE_PROBES
+
+    names = {"EXP_C": "IST EXP_C", "TUD": "TUD flight"}
+    fit_keys, other = ["EXP_C", "TUD"], {"EXP_C": "TUD", "TUD": "EXP_C"}
+    cell = {}
+    for i, k in enumerate(fit_keys):
+        for j, (c, h) in enumerate((("roll_deg", 0.25), ("roll_deg", 0.5), ("pitch_deg", 0.25), ("pitch_deg", 0.5),
+                                    ("altitude_m", 0.5), ("altitude_m", 1.0))):
+            cell[(k, ALL_ACCEL, c, h)] = 0.10 + 0.01 * j + 0.1 * i
+            cell[(k, ALL_SENSORS, c, h)] = -0.20 + 0.05 * j + 0.3 * i
+            for p_i, p in enumerate(ATTITUDE_PROBES):
+                cell[(k, p, c, h)] = 0.61 + 0.01 * p_i if (k, c, h) == ("TUD", "pitch_deg", 0.5) else -0.9
+    st = {"estimator_gains": {("EXP_C", "TUD"): EstimatorGain(*DEFAULT_GAIN[:2], 0.2, 0.3, 2009),
+                              ("TUD", "EXP_C"): EstimatorGain(0.61, 0.45, 0.4, 0.7, 409, 10.9)}}
+    text = "\n".join(page._attitude_sensor(st, cell, names, fit_keys, other))
+    # roll 0.5 s fitted on EXP_C: ALL_SENSORS -0.15 against ALL_ACCEL +0.11
+    assert "0.5 s fitted on IST EXP_C -0.15 against +0.11" in text
+    assert "pitch 0.25 s fitted on IST EXP_C -0.10 against +0.12; fitted on TUD flight +0.20 against +0.22" in text
+    assert "k = 0.61 s⁻¹ (roll, R² 0.40), 0.45 s⁻¹ (pitch, R² 0.70) from IST EXP_C's own gyro" in text
+    assert f"k = {DEFAULT_GAIN.roll:.2f} s⁻¹ (roll, R² 0.20)" in text and "from IST EXP_C's gyro, all" in text
+    # met: the ALL_SENSORS cells above 0 among the twelve targets (j = 4 gives 0.00 on EXP_C: not met)
+    met = sum(v > 0 for (k, m, c, h), v in cell.items() if m == ALL_SENSORS
+              and (c, h) in {("altitude_m", 0.5), ("altitude_m", 1.0), ("roll_deg", 0.25), ("roll_deg", 0.5),
+                             ("pitch_deg", 0.25), ("pitch_deg", 0.5)})
+    assert f"it meets {met} of 12" in text
+    assert "on 1 of the four 0.5 s attitude cells, meeting 1 of them" in text  # only TUD pitch's probe is high
+    assert "IST EXP_C's in this run" in text or "the choice on IST EXP_C in this run" in text

@@ -166,12 +166,20 @@ def test_validate_with_the_firmware_attitude_matches_the_library(capsys):
     assert obj["logged_attitude"] == {"model": "firmware", "gain_roll": ae.DEFAULT_GAIN.roll,
                                       "gain_pitch": ae.DEFAULT_GAIN.pitch}
     tilt = ae.accelerometer_tilt(s, log)
-    lib = ae.score_observed(v, ae.airframe_rates(s, tilt, ae.DEFAULT_GAIN), tilt, ae.DEFAULT_GAIN, 0.5)["channels"]
+    lib = ae.score_through_filter(v, ae.airframe_rates(s, tilt, ae.DEFAULT_GAIN), tilt, ae.DEFAULT_GAIN, 0.5)["channels"]
     got = obj["horizons"][0]["channels"]
     for c in ("roll_deg", "pitch_deg", "altitude_m"):
         assert got[c]["rmse"] == pytest.approx(lib[c]["rmse"], rel=1e-12)
     held = mo.score_observed(v, s, 0.5, vertical=True)["channels"]
     assert got["roll_deg"]["rmse"] != pytest.approx(held["roll_deg"]["rmse"], rel=1e-6)  # the option acts
+    # Without the observer: the plain model seen through the filter.
+    _, _, _, code = _tud_and_cli(["--horizon", "0.5", "--logged-attitude", "firmware", "--json"])
+    assert code == 0
+    plain = json.loads(capsys.readouterr().out)["channels"]
+    lib = ae.score_through_filter(v, ae.airframe_rates(s, tilt, ae.DEFAULT_GAIN), tilt, ae.DEFAULT_GAIN, 0.5,
+                                  observer=False)["channels"]
+    assert plain["pitch_deg"]["rmse"] == pytest.approx(lib["pitch_deg"]["rmse"], rel=1e-12)
+    assert plain["pitch_deg"]["rmse"] != pytest.approx(got["pitch_deg"]["rmse"], rel=1e-6)
 
 
 @pytest.mark.parametrize("argv, message", [

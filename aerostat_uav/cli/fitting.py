@@ -164,19 +164,20 @@ def cmd_validate(args) -> int:
             raise UsageError(f"{args.log} logs no accelerometer ({', '.join(ACCELEROMETER_COLUMNS)}): "
                              "--start-vz accelerometer needs one; use --start-vz log")
         series = aided
-    args.tilt = None
+    tilt = None
     if args.logged_attitude == "firmware":
         from ..attitude_estimate import DEFAULT_GAIN, accelerometer_tilt, airframe_rates
+        from ..logs.format import ACCELEROMETER_COLUMNS
 
-        args.tilt = accelerometer_tilt(series, log)
-        if args.tilt is None:
-            raise UsageError(f"{args.log} logs no accelerometer (acc_x/y/z_mps2): --logged-attitude firmware "
-                             "needs one; use --logged-attitude airframe")
-        series = airframe_rates(series, args.tilt, DEFAULT_GAIN)
+        tilt = accelerometer_tilt(series, log)
+        if tilt is None:
+            raise UsageError(f"{args.log} logs no accelerometer ({', '.join(ACCELEROMETER_COLUMNS)}): "
+                             "--logged-attitude firmware needs one; use --logged-attitude airframe")
+        series = airframe_rates(series, tilt, DEFAULT_GAIN)
         args.reference = "hold"
     if args.horizons:
-        return _validate_skill(args, vehicle, series)
-    result = _score(args, vehicle, series, args.horizon, args.reference)
+        return _validate_skill(args, vehicle, series, tilt)
+    result = _score(args, vehicle, series, args.horizon, args.reference, tilt)
     if args.json:
         obj = {"log": str(args.log), "horizon_s": result["horizon_s"], "windows": result["windows"],
                "causal": series.causal, "disturbance": _disturbance_json(args),
@@ -239,23 +240,17 @@ def _start_vz_json(args):
     return {"source": "accelerometer", **DEFAULT_NOISE._asdict()}
 
 
-def _score(args, vehicle, series, horizon_s, reference):
-    """One score of ``validate``: the plain model, or with the observer's disturbance held or reverting."""
+def _score(args, vehicle, series, horizon_s, reference, tilt=None):
+    """One score of ``validate``: the plain model, or with the observer's disturbance held or
+    reverting; with ``tilt`` (``--logged-attitude firmware``) seen through the firmware's filter."""
     from .. import disturbance_forecast, moment_observer
     from ..fitting import score
 
-    if getattr(args, "tilt", None) is not None:  # --logged-attitude firmware
-        from ..attitude_estimate import DEFAULT_GAIN, estimated_angles
-        from ..fitting import predict_windows, score_against_hold
+    if tilt is not None:
+        from ..attitude_estimate import DEFAULT_GAIN, score_through_filter
 
-        def predict(starts, n):
-            if args.disturbance == "held":
-                pred = moment_observer.predict_windows_observed(vehicle, series, starts, n, vertical=True)
-            else:
-                pred = predict_windows(vehicle, series, starts, n)
-            return estimated_angles(pred, series, starts, args.tilt, DEFAULT_GAIN)
-
-        return score_against_hold(series, horizon_s, None, predict)
+        return score_through_filter(vehicle, series, tilt, DEFAULT_GAIN, horizon_s,
+                                    observer=args.disturbance == "held")
     if args.disturbance == "held":
         return moment_observer.score_observed(vehicle, series, horizon_s, vertical=True)
     if args.disturbance == "reverting":
@@ -292,11 +287,11 @@ def _reversion(text: str):
         raise argparse.ArgumentTypeError(str(e)) from None
 
 
-def _validate_skill(args, vehicle, series) -> int:
+def _validate_skill(args, vehicle, series, tilt=None) -> int:
     """``validate --horizons``: skill against holding the last value at every horizon."""
     import json
 
-    results = [_score(args, vehicle, series, h, "hold") for h in args.horizons]
+    results = [_score(args, vehicle, series, h, "hold", tilt) for h in args.horizons]
     if args.json:
         print(json.dumps({"log": str(args.log), "reference": "hold", "causal": series.causal,
                           "disturbance": _disturbance_json(args), "start_vertical_speed": _start_vz_json(args),

@@ -90,6 +90,22 @@ def last_sample_index(t_src: np.ndarray, t: np.ndarray) -> np.ndarray:
     return np.clip(np.searchsorted(t_src, t, side="right") - 1, 0, t_src.size - 1)
 
 
+def logged_columns(s: LogSeries, log, columns) -> np.ndarray | None:
+    """The log's ``columns`` on ``s``'s grid, (n, len(columns)), by the series' own rule: on a
+    causal series the last logged sample at or before each grid time, else linear interpolation;
+    None when a column is missing or has no finite value (an optional sensor not logged)."""
+    if not all(c in log.data for c in columns):
+        return None
+    values = [log.data[c].to_numpy(float) for c in columns]
+    if not all(np.isfinite(v).any() for v in values):
+        return None
+    t_src = log.data["t_s"].to_numpy(float)
+    if s.causal:
+        last = last_sample_index(t_src, s.t)
+        return np.column_stack([v[last] for v in values])
+    return np.column_stack([np.interp(s.t, t_src, v) for v in values])
+
+
 def trailing_derivative(y: np.ndarray, win: int, dt: float) -> np.ndarray:
     """d/dt of ``y`` [unit s⁻¹] at each sample from that sample and the ``win − 1`` before it.
 

@@ -48,6 +48,7 @@ REQUIRED_COLUMNS = ("t_s", *PWM_COLUMNS, "altitude_m", *ANGLE_COLUMNS)
 #: The inertial sensors, where a log has them (IST navdata: both; TU Delft: accelerometer):
 #: body rates [deg s⁻¹] and specific force [m s⁻²] in the drone's native body axes.
 IMU_COLUMNS = ("gyro_x_dps", "gyro_y_dps", "gyro_z_dps", "acc_x_mps2", "acc_y_mps2", "acc_z_mps2")
+ACCELEROMETER_COLUMNS = IMU_COLUMNS[3:]
 OPTIONAL_COLUMNS = ("vx_mps", "vy_mps", "vz_mps", "battery_v", "x_m", "y_m", "altitude_ref_m",
                     "roll_ref_deg", "pitch_ref_deg", "yaw_rate_ref_dps", *IMU_COLUMNS)
 #: Columns the importers add beyond the format's: checked like optional columns.
