@@ -51,6 +51,9 @@ class EffectSettings:
     differential_lag_s : float or None
         Time constant of a first-order lag on the motors' command differences, the collective
         untouched (``motor_lag.differential_command_lag``, applied by ``fitting.windows``). [s]
+    tilt_stiffness_nm : float or None
+        ``K`` of a moment that restores the tilt, ``K (ẑ × ĝ)`` (``effects.tilt_restoring_moment``):
+        lumped, of no identified physical source. [N m]
     """
 
     ground_effect_gain: float | None = None
@@ -66,13 +69,14 @@ class EffectSettings:
     flapping_moment_coeff: float | None = None
     rotor_asymmetry: tuple[float, float, float] | None = None
     differential_lag_s: float | None = None
+    tilt_stiffness_nm: float | None = None
 
     def __post_init__(self):
         for name, lo, hi in (("ground_effect_gain", 0.0, 10.0), ("rotor_drag_coeff", -1.0, 1.0),
                              ("climb_inflow_coeff", -1.0, 1.0), ("battery_voltage_gain", -5.0, 5.0),
                              ("helium_leak_rate", -1.0, 1.0), ("sensor_latency_s", 0.0, 1.0),
                              ("rotor_rate_damping_coeff", -1.0, 1.0), ("flapping_moment_coeff", -1.0, 1.0),
-                             ("differential_lag_s", 0.0, 1.0)):
+                             ("differential_lag_s", 0.0, 1.0), ("tilt_stiffness_nm", -5.0, 5.0)):
             if getattr(self, name) is not None:
                 check_range(f"EffectSettings.{name}", getattr(self, name), lo, hi)
         if self.wind_ne_mps is not None:

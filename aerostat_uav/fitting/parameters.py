@@ -69,6 +69,11 @@ PARAMETERS = {
         # lags that much, and a fit there absorbs something else.
         Parameter("differential_lag_s", 0.02, 0.0, 0.3, "s",
                   "first-order lag of the motors' command differences (the collective untouched)"),
+        # A lumped tilt stiffness (issue 10; effects.tilt_restoring_moment): ±0.5 N m is a
+        # natural frequency of 9 rad/s at the pendulum inertia, 5 rad/s at three times it:
+        # beyond the attitude loop's own bandwidth, so a fit there absorbs something else.
+        Parameter("tilt_stiffness_nm", 0.0, -0.5, 0.5, "N m",
+                  "tilt stiffness K: roll and pitch moment K (ẑ × ĝ), ĝ world down in body axes"),
         # The envelope's boundary-layer damping (issue 12; blimp.py): a scale, absolute on the aerostat.
         Parameter(*blimp.ENVELOPE_DAMPING_PARAMETER),
     )
@@ -92,6 +97,7 @@ _EFFECT_TARGETS = {
     "rotor_asymmetry_pitch": ("rotor_asymmetry", 1),
     "rotor_asymmetry_yaw": ("rotor_asymmetry", 2),
     "differential_lag_s": ("differential_lag_s", None),
+    "tilt_stiffness_nm": ("tilt_stiffness_nm", None),
 }
 _TUPLE_SIZES = {"wind_ne_mps": 2, "moment_bias_nm": 3, "rotor_asymmetry": 3}
 
