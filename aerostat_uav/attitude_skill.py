@@ -41,6 +41,10 @@ The variants (:data:`VARIANTS`, in the page's order):
   that with the logged roll and pitch modelled as the firmware's complementary filter
   (``attitude_estimate``), :data:`ALL_SENSORS`, with the :data:`ATTITUDE_PROBES` of what its
   gain rests on;
+* a tilt stiffness (``tilt_stiffness.tilt_restoring_moment``, the residual's correlation with the tilt at
+  the window's start): fitted with the whole attitude stage (:data:`TILT_JOINT`), and alone on the
+  *all* vehicle (:data:`TILT_REFIT`), scored with the observer (:data:`ALL_TILT`) and with every
+  onboard sensor as :data:`ALL_SENSORS` (:data:`ALL_SENSORS_TILT`);
 * references, no forecasts (:data:`REFERENCES`): the *all* model with the start vertical speed
   from a motion capture where the scored log has one (:data:`MOCAP_START`), the *all* model
   fitted on the flight scored itself (in sample), and the *all* model given each window's own
@@ -67,7 +71,7 @@ from .skill import HORIZONS_S, TRIM_PARAMETERS
 from .validation import ParameterError
 
 __all__ = ["DIFFERENTIAL_LAG_S", "VARIANTS", "TARGETS", "KALMAN_ROWS", "ALL", "ALL_KALMAN", "LIKELIHOOD_ONLY",
-           "NO_GYRO", "KALMAN_PROBES", "REVERTING", "REVERTING_KALMAN", "IN_SAMPLE", "WINDOW_MEAN", "REFERENCES", "ALL_ACCEL", "ALL_SENSORS", "VERTICAL_PROBES", "ATTITUDE_PROBES", "MOCAP_START", "estimator_gain", "mocap_vertical_speed", "differential_lag", "with_gyro_rates", "residual_correlations", "study"]
+           "NO_GYRO", "KALMAN_PROBES", "REVERTING", "REVERTING_KALMAN", "IN_SAMPLE", "WINDOW_MEAN", "REFERENCES", "ALL_ACCEL", "ALL_SENSORS", "TILT_REFIT", "ALL_TILT", "ALL_SENSORS_TILT", "TILT_JOINT", "VERTICAL_PROBES", "ATTITUDE_PROBES", "MOCAP_START", "estimator_gain", "mocap_vertical_speed", "all_vehicle", "fit_tilt_stiffness", "differential_lag", "with_gyro_rates", "residual_correlations", "study"]
 
 #: Time constant of the differential-lag probe [s]: within the 0.03-0.1 s that the 1.5-6 Hz
 #: phase of docs/attitude-residual.md §1 would allow.
@@ -84,6 +88,10 @@ REFITS = {
     "observer + rate_damping, differential lag": (("rotor_rate_damping_coeff",), True, True, DIFFERENTIAL_LAG_S),
     # The effect (fitting parameter differential_lag_s, motor_lag.py): its time constant fitted.
     "observer + rate_damping + differential_lag fitted": (("rotor_rate_damping_coeff", "differential_lag_s"), True, True, 0.0),
+    # The tilt stiffness (tilt_stiffness.tilt_restoring_moment) fitted with the whole attitude stage:
+    # what it trades against when the other attitude effects are free too.
+    "observer + rate_damping + flapping + tilt_stiffness": (("rotor_rate_damping_coeff", "flapping_moment_coeff",
+                                                            "tilt_stiffness_nm"), True, True, 0.0),
 }
 VARIANTS = ("baseline", "rotor_asymmetry carried", "baseline + segment trim", "observer", "observer, vertical too",
             "observer + rate_damping", "observer + flapping", "observer + rate_damping + flapping",
@@ -97,6 +105,9 @@ VARIANTS = ("baseline", "rotor_asymmetry carried", "baseline + segment trim", "o
             "all, reverting disturbance", "all, Kalman start state + reverting disturbance",
             "all, accelerometer-aided start vertical speed",
             "all, accelerometer start + the firmware's attitude estimate",
+            "observer + rate_damping + flapping + tilt_stiffness",
+            "all + tilt_stiffness",
+            "all + tilt_stiffness, accelerometer start + the firmware's attitude estimate",
             "probe: all, accelerometer vertical speed in the start state only",
             "probe: all, accelerometer vertical speed in the vertical observer only",
             "probe: the firmware filter with a level tilt (θ_acc = 0)",
@@ -126,6 +137,14 @@ ALL_ACCEL = "all, accelerometer-aided start vertical speed"
 #: and pitch modelled as the firmware's complementary filter (``attitude_estimate``): the plant
 #: starts from the airframe's rates and its predicted attitude is seen through the filter.
 ALL_SENSORS = "all, accelerometer start + the firmware's attitude estimate"
+#: The tilt stiffness (``tilt_stiffness.tilt_restoring_moment``) fitted alone on the fit flight with the
+#: *all* vehicle held (the candidate refitted on the current model, as the diagnosis refits one):
+#: the fit's label (:data:`TILT_REFIT`), its rows with the observer (:data:`ALL_TILT`) and with
+#: every onboard sensor as :data:`ALL_SENSORS` (:data:`ALL_SENSORS_TILT`).
+TILT_REFIT = "all + tilt_stiffness (K alone, the all vehicle held)"
+ALL_TILT = "all + tilt_stiffness"
+ALL_SENSORS_TILT = "all + tilt_stiffness, accelerometer start + the firmware's attitude estimate"
+TILT_JOINT = "observer + rate_damping + flapping + tilt_stiffness"
 #: The accelerometer's vertical speed in one of its two uses only (``vertical_speed.score_split``):
 #: what each is worth. Probes, never a target's best.
 VERTICAL_PROBES = ("probe: all, accelerometer vertical speed in the start state only",
@@ -220,6 +239,23 @@ def _rows(label, fitted_on, vehicle, s, valid, observed=False, vertical=False, k
     return out
 
 
+def all_vehicle(s: LogSeries, preset, baseline):
+    """The *all* vehicle fitted on ``s`` as :func:`study` fits it: the attitude stage with rate damping
+    and flapping (observer) on ``baseline``'s thrust stage, and the thrust stage with climb inflow
+    (vertical observer) from ``preset``. Returns ``(vehicle, attitude FitResult, thrust FitResult)``."""
+    thrust_only = apply_parameters(preset, {p: v for p, v in baseline.values.items() if p in BASELINE_STAGES[0][0]})
+    att = _refit(s, thrust_only, *REFITS["observer + rate_damping + flapping"][:3])
+    vert = mo.fit_observed(s, preset, BASELINE_STAGES[0][0] + ("climb_inflow_coeff",), channels=BASELINE_STAGES[0][1],
+                           horizon_s=0.5, vertical=True)
+    return apply_parameters(preset, {**vert.values, **att.values}), att, vert
+
+
+def fit_tilt_stiffness(s: LogSeries, vehicle):
+    """:data:`TILT_REFIT`: the tilt stiffness alone fitted on ``s`` with ``vehicle``'s other parameters
+    held, with the moment observer, on the attitude stage's channels and horizon (a ``FitResult``)."""
+    return mo.fit_observed(s, vehicle, ("tilt_stiffness_nm",), channels=ATTITUDE_STAGE[1], horizon_s=0.5)
+
+
 #: Regressors at a window's start (or over it) that the residual is correlated with.
 REGRESSORS = ("angle at start", "rate at start", "velocity at start (vx for pitch, vy for roll)",
               "observer α_d", "measured mean angular acceleration over the window")
@@ -283,7 +319,7 @@ def mocap_vertical_speed(s: LogSeries, log) -> LogSeries | None:
 
 
 def _pair_rows(k, o, s_o, series, baselines, preset, segments, fits, flight_fits, logs, every_of,
-               kalman=None, reversions=None, references=False, vertical_start=None) -> list[dict]:
+               kalman=None, reversions=None, references=False, vertical_start=None, tilt_of=None) -> list[dict]:
     """The rows of every variant fitted on ``k``, scored on ``s_o`` (flight ``o``, segment excluded);
     ``every_of``: flight → its *all* vehicle; the Kalman rows with ``kalman``: (k, observer row) →
     the ``FilterNoise`` tuned on ``k``; the reverting rows with ``reversions``: (k, row) → the
@@ -291,7 +327,9 @@ def _pair_rows(k, o, s_o, series, baselines, preset, segments, fits, flight_fits
     :data:`ALL_ACCEL` and the :data:`VERTICAL_PROBES` with ``vertical_start``: ``(noise, s_full,
     gain)``, the ``vertical_speed.VerticalNoise`` chosen on ``k``, the scored flight's whole causal
     series (the filters run from take-off) and the firmware filter's ``attitude_estimate.EstimatorGain``
-    for this pair (:func:`estimator_gain`; :data:`ALL_SENSORS` needs it, None leaves it out).
+    for this pair (:func:`estimator_gain`; :data:`ALL_SENSORS` needs it, None leaves it out);
+    ``tilt_of``: flight → its *all* vehicle with the tilt stiffness (:data:`TILT_REFIT`), for
+    :data:`ALL_TILT` and :data:`ALL_SENSORS_TILT`.
     Returns the rows and the *all* model's filter estimate on ``s_o`` (None without ``kalman``)."""
     rows, est_all = [], None
     every = every_of[k]
@@ -305,7 +343,8 @@ def _pair_rows(k, o, s_o, series, baselines, preset, segments, fits, flight_fits
     rows += _rows("observer", k, base, s_o, valid, observed=True)
     rows += _rows("observer, vertical too", k, base, s_o, valid, observed=True, vertical=True)
     for label in ("observer + rate_damping", "observer + flapping", "observer + rate_damping + flapping",
-                  "observer + rate_damping, pendulum inertia", "observer + rate_damping + differential_lag fitted"):
+                  "observer + rate_damping, pendulum inertia", "observer + rate_damping + differential_lag fitted",
+                  TILT_JOINT):
         rows += _rows(label, k, fits[(k, label)].vehicle, s_o, valid, observed=True)
     lagged = differential_lag(s_o, DIFFERENTIAL_LAG_S)
     rows += _rows("observer + rate_damping, differential lag", k,
@@ -316,6 +355,9 @@ def _pair_rows(k, o, s_o, series, baselines, preset, segments, fits, flight_fits
                       gyro, valid, observed=True)
     rows += _rows("ardrone2_flight preset, no observer", k, flight_fits[k].vehicle, s_o, valid)
     rows += _rows(ALL, k, every, s_o, valid, observed=True, vertical=True)
+    tilted = tilt_of.get(k) if tilt_of else None
+    if tilted is not None:
+        rows += _rows(ALL_TILT, k, tilted, s_o, valid, observed=True, vertical=True)
     if kalman:
         vehicles = _row_vehicles(k, base, fits, every)
         gyro_rates = gyro.rates if gyro is not None else None
@@ -348,6 +390,9 @@ def _pair_rows(k, o, s_o, series, baselines, preset, segments, fits, flight_fits
                 sensed = trim_calibration.excluding(ae.airframe_rates(s_acc, tilt, gain), segments[o])
                 rows += _rows(ALL_SENSORS, k, every, sensed, valid,
                               scorer=lambda h: ae.score_through_filter(every, sensed, tilt, gain, h, valid=valid))
+                if tilted is not None:
+                    rows += _rows(ALL_SENSORS_TILT, k, tilted, sensed, valid, scorer=lambda h: ae.score_through_filter(
+                        tilted, sensed, tilt, gain, h, valid=valid))
                 level = np.zeros_like(tilt)
                 flat = trim_calibration.excluding(ae.airframe_rates(s_acc, level, gain), segments[o])
                 probes = [(flat, level, gain), (aided, tilt, gain)] + [
@@ -398,7 +443,8 @@ def study(series: dict, baselines: dict, logs: dict, preset, scored: dict | None
     ``vertical_speed.VerticalNoise`` of :data:`ALL_ACCEL`, chosen on that flight's causal series
     (``vertical_speed.tune_noise``), and ``"vertical_grids"`` its grid with each point's skill;
     ``"estimator_gains"``: (fit key, scored key) → the ``attitude_estimate.EstimatorGain`` of
-    :data:`ALL_SENSORS` (:func:`estimator_gain`), or None.
+    :data:`ALL_SENSORS` (:func:`estimator_gain`), or None; ``"tilt_vehicles"``: fit key → the *all*
+    vehicle with its tilt stiffness (:data:`TILT_REFIT`, in ``"fits"``).
     """
     segments = {k: trim_calibration.calibration_segment(s) for k, s in series.items()}
     causal_full = {k: s for k, s in (scored or {}).items() if s.causal}
@@ -409,7 +455,7 @@ def study(series: dict, baselines: dict, logs: dict, preset, scored: dict | None
     flight_preset = presets.get("ardrone2_flight")
     flight_fits = {k: fit(s, flight_preset, None, horizon_s=0.5) for k, s in series.items()}
     fits, rows, rows_centred, residual, kalman, residual_kalman = {}, [], [], {}, {}, {}
-    every_of, reversions, reversion_grids, vertical_noise, vertical_grids = {}, {}, {}, {}, {}
+    every_of, reversions, reversion_grids, vertical_noise, vertical_grids, tilt_of = {}, {}, {}, {}, {}, {}
     # The same rows on the centred series too (same fits, same windows): what the look-ahead was worth.
     centred = ({k: trim_calibration.excluding(s, segments[k]) for k, s in series.items()}
                if compare_centred else None)
@@ -435,6 +481,9 @@ def study(series: dict, baselines: dict, logs: dict, preset, scored: dict | None
             kalman[(k, LIKELIHOOD_ONLY)] = se.tune_noise(fits[(k, "observer + rate_damping + flapping")].vehicle,
                                                          causal_full[k], floor, gyro, rule="likelihood")
         every_of[k] = every
+        # The tilt stiffness alone on the all vehicle (its other parameters held), with the observer.
+        fits[(k, TILT_REFIT)] = fit_tilt_stiffness(s, every)
+        tilt_of[k] = apply_parameters(every, fits[(k, TILT_REFIT)].values)
         if k not in scored:
             continue
         if k in causal_full and vs.world_up_acceleration(causal_full[k], logs[k]) is not None:
@@ -458,7 +507,8 @@ def study(series: dict, baselines: dict, logs: dict, preset, scored: dict | None
                                             every_of, kalman if floor is not None else None, reversions,
                                             references=True,
                                             vertical_start=(vertical_noise[k], causal_full[o], gains.get((k, o)))
-                                            if k in vertical_noise and o in causal_full else None)
+                                            if k in vertical_noise and o in causal_full else None,
+                                            tilt_of=tilt_of)
             rows += pair_rows
             if centred is not None:
                 rows_centred += _pair_rows(k, o, centred[o], series, baselines, preset, segments, fits, flight_fits,
@@ -474,4 +524,4 @@ def study(series: dict, baselines: dict, logs: dict, preset, scored: dict | None
             "flight_preset_fits": flight_fits, "residual": residual, "kalman_noise": kalman, "kalman_floor": floor,
             "residual_kalman": residual_kalman, "reversions": reversions, "reversion_grids": reversion_grids,
             "persistence": persistence, "vertical_noise": vertical_noise, "vertical_grids": vertical_grids,
-            "estimator_gains": gains}
+            "estimator_gains": gains, "tilt_vehicles": tilt_of}

@@ -52,7 +52,7 @@ class EffectSettings:
         Time constant of a first-order lag on the motors' command differences, the collective
         untouched (``motor_lag.differential_command_lag``, applied by ``fitting.windows``). [s]
     tilt_stiffness_nm : float or None
-        ``K`` of a moment that restores the tilt, ``K (ẑ × ĝ)`` (``effects.tilt_restoring_moment``):
+        ``K`` of a moment that restores the tilt, ``K (ẑ × ĝ)`` (``tilt_stiffness.tilt_restoring_moment``):
         lumped, of no identified physical source. [N m]
     """
 

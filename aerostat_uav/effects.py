@@ -376,22 +376,6 @@ def flapping_moment(coeff, rotor_speed_sum, airspeed):
     return coeff * rotor_speed_sum * airspeed
 
 
-def tilt_restoring_moment(stiffness, down_body):
-    """Moment of a tilt stiffness: ``K (ẑ × ĝ) = K (−ĝ_y, ĝ_x, 0)`` in body axes. [N m]
-
-    ``ĝ`` (``down_body``) is the world's down direction in body axes, so a right-wing-down
-    roll φ gives ``ĝ_y = sin φ cos θ`` and a left-rolling moment ``−K sin φ cos θ``; a nose-up
-    pitch θ gives ``ĝ_x = −sin θ`` and a nose-down moment ``−K sin θ``. It has the form of a
-    pendulum's moment, that of a weight hung ``K / W`` below the body origin (the plant's
-    gravity–buoyancy term, ``(0, 0, arm_z) × ĝ``, is the same with ``K = arm_z``), but it
-    stands for no weight or buoyancy: it is the lumped tilt-proportional part of what a
-    closed-loop flight's attitude does beyond the model's answer to its PWM (docs/validation.md
-    §3b: the residual of the held-out forecast follows the tilt at the window's start). Its
-    physical source is not identified by these flights; ``K`` is fitted. ``stiffness`` [N m].
-    """
-    return -stiffness * down_body[1], stiffness * down_body[0], 0.0
-
-
 def rotor_asymmetry_factors(asymmetry, rotor_positions, spin_directions):
     """Per-rotor factors on thrust and torque coefficients from three asymmetry fractions. [-]
 

@@ -320,7 +320,7 @@ def make_plant_rhs(vehicle: Vehicle, wind: Wind | None = None):
     net_w = weight - buoy
     # CG and CB lie on the body z axis (checked below): the arm is (0, 0, arm_z), r_cb = (0, 0, cbz).
     arm_z = float(weight * mp.cg_m[2] - buoy * mp.cb_m[2])
-    # A tilt stiffness K (effects.tilt_restoring_moment) has the pendulum's form K (ẑ × ĝ):
+    # A tilt stiffness K (tilt_stiffness.tilt_restoring_moment) has the pendulum's form K (ẑ × ĝ):
     # folded into the arm, it costs nothing per call.
     arm_z += vehicle.effects.tilt_stiffness_nm or 0.0
     cbz = float(mp.cb_m[2])

@@ -202,6 +202,17 @@ def attitude_step(duration_s=10.0, altitude_m=1.0, channel="roll_deg", step_deg=
     return Scenario("attitude_step", duration_s, "hover", altitude_m, altitude_m, (Step(at_s, channel, step_deg),))
 
 
+def tilt_steps(duration_s=10.0, altitude_m=1.0, step_deg=4.0) -> Scenario:
+    """Hover through alternating roll and pitch set-point steps of about ``step_deg`` [deg], back to
+    level by 9 s: a tilt that changes within every half second, which a stiffness fit needs (a
+    constant tilt's moment is a constant, and the moment observer takes it up)."""
+    a = float(step_deg)
+    steps = ((2.0, "roll_deg", a), (3.5, "pitch_deg", -a), (5.0, "roll_deg", -0.75 * a),
+             (6.5, "pitch_deg", 0.75 * a), (8.0, "roll_deg", 0.0), (9.0, "pitch_deg", 0.0))
+    return Scenario("tilt_steps", duration_s, "hover", altitude_m, altitude_m,
+                    tuple(Step(t, ch, v) for t, ch, v in steps if t < duration_s))
+
+
 def gust(duration_s=10.0, altitude_m=1.0, speed_mps=2.0, at_s=2.0, length_s=2.0) -> Scenario:
     """Hover through a 1−cos gust from the north of peak ``speed_mps`` [m/s] (blowing south)."""
     return Scenario("gust", duration_s, "hover", altitude_m, altitude_m,

@@ -85,3 +85,53 @@ def test_the_firmware_filter_paragraph_prints_its_own_rows_numbers(page):
     assert f"it meets {met} of 12" in text
     assert "on 1 of the four 0.5 s attitude cells, meeting 1 of them" in text  # only TUD pitch's probe is high
     assert "IST EXP_C's in this run" in text or "the choice on IST EXP_C in this run" in text
+
+
+def test_the_tilt_stiffness_paragraph_prints_its_own_rows_numbers(page):
+    """_tilt_stiffness: the fitted K per flight, its natural frequency at the vehicle's inertia,
+    each pair's cell against the row without K, and the met count of the new headline."""
+    from types import SimpleNamespace
+
+    import aerostat_uav as au
+    from aerostat_uav.attitude_skill import ALL, ALL_SENSORS, ALL_SENSORS_TILT, ALL_TILT, TILT_JOINT, TILT_REFIT
+
+    names = {"EXP_C": "IST EXP_C", "TUD": "TUD flight"}
+    fit_keys, other = ["EXP_C", "TUD"], {"EXP_C": "TUD", "TUD": "EXP_C"}
+    targets = (("roll_deg", 0.25), ("roll_deg", 0.5), ("pitch_deg", 0.25), ("pitch_deg", 0.5),
+               ("altitude_m", 0.5), ("altitude_m", 1.0))
+    cell = {}
+    for i, k in enumerate(fit_keys):
+        for j, (c, h) in enumerate(targets):
+            cell[(k, ALL_SENSORS, c, h)] = -0.10 + 0.01 * j + 0.1 * i
+            cell[(k, ALL_SENSORS_TILT, c, h)] = 0.05 + 0.02 * j - 0.2 * i  # TUD's: -0.15 .. -0.05
+            cell[(k, ALL, c, h)] = 0.0
+            cell[(k, ALL_TILT, c, h)] = 0.01
+            cell[(k, TILT_JOINT, c, h)] = 0.02
+            cell[(k, "observer + rate_damping + flapping", c, h)] = 0.0
+
+    def result(values, stderr=None, at_bound=None):
+        return SimpleNamespace(values=values, stderr=stderr or {}, at_bound=at_bound or {})
+
+    vehicle = au.presets.get("ardrone2_measured")
+    fits = {("EXP_C", TILT_REFIT): result({"tilt_stiffness_nm": 0.30}, {"tilt_stiffness_nm": 0.004}),
+            ("TUD", TILT_REFIT): result({"tilt_stiffness_nm": 0.33}, {"tilt_stiffness_nm": 0.01}),
+            ("EXP_C", TILT_JOINT): result({"flapping_moment_coeff": 2e-5, "tilt_stiffness_nm": 0.4}),
+            ("TUD", TILT_JOINT): result({"flapping_moment_coeff": 4e-6, "tilt_stiffness_nm": 0.5},
+                                        at_bound={"tilt_stiffness_nm": ("upper", 0.5)}),
+            ("EXP_C", "observer + rate_damping + flapping"): result({"flapping_moment_coeff": 4e-6}),
+            ("TUD", "observer + rate_damping + flapping"): result({"flapping_moment_coeff": 5e-6})}
+    residual = {("EXP_C", "TUD"): {"roll_deg": {"angle at start": 0.6}, "pitch_deg": {"angle at start": 0.5}},
+                ("TUD", "EXP_C"): {"roll_deg": {"angle at start": 0.4}, "pitch_deg": {"angle at start": 0.1}}}
+    st = {"fits": fits, "tilt_vehicles": {"EXP_C": vehicle, "TUD": vehicle}, "residual": residual}
+    text = "\n".join(page._tilt_stiffness(st, cell, names, fit_keys, other))
+    assert "IST EXP_C 0.3 ± 0.004 N m; TUD flight 0.33 ± 0.01 N m" in text
+    assert "within 10 % of each other" in text  # |0.30 − 0.33| / 0.315
+    w = (0.30 / vehicle.airframe.inertia_kg_m2[0]) ** 0.5
+    assert f"IST EXP_C {w:.1f} / " in text
+    # roll 0.5 s: j = 1; EXP_C 0.07 against -0.09, TUD -0.13 against +0.01
+    assert "0.5 s fitted on IST EXP_C +0.07 against -0.09; fitted on TUD flight -0.13 against +0.01" in text
+    # met: EXP_C's six cells (0.05 .. 0.15) only
+    assert "it meets 6 of 12 with the sensors" in text
+    assert "IST EXP_C 5.0 times; TUD flight 0.8 times" in text
+    assert "tilt_stiffness_nm = 0.5 ± n/a **upper bound**" in text
+    assert "IST EXP_C → TUD flight roll +0.60" in text and "TUD flight → IST EXP_C pitch +0.10" in text

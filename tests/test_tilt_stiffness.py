@@ -1,6 +1,6 @@
 """The tilt stiffness (issue 10): a lumped restoring moment K (ẑ × ĝ), fitted on real flights.
 
-Against closed forms: the moment of ``effects.tilt_restoring_moment`` at a known tilt, the
+Against closed forms: the moment of ``tilt_stiffness.tilt_restoring_moment`` at a known tilt, the
 plant's angular acceleration against moment / inertia, and its equivalence with the plant's
 own pendulum term (a weight hung K / W below the body origin makes the same moment).
 """
@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import aerostat_uav as au
-from aerostat_uav import effects, plant
+from aerostat_uav import plant, tilt_stiffness
 from aerostat_uav.fitting import PARAMETERS, apply_parameters
 from aerostat_uav.params import EffectSettings
 from aerostat_uav.validation import ParameterError
@@ -27,13 +27,13 @@ def _down_body(roll, pitch):
 
 def test_moment_restores_roll_and_pitch():
     k = 0.3
-    mx, my, mz = effects.tilt_restoring_moment(k, _down_body(math.radians(5), 0.0))
+    mx, my, mz = tilt_stiffness.tilt_restoring_moment(k, _down_body(math.radians(5), 0.0))
     assert mx == pytest.approx(-k * math.sin(math.radians(5)))  # right wing down: rolls left
     assert my == 0.0 and mz == 0.0
-    mx, my, _ = effects.tilt_restoring_moment(k, _down_body(0.0, math.radians(-4)))
+    mx, my, _ = tilt_stiffness.tilt_restoring_moment(k, _down_body(0.0, math.radians(-4)))
     assert my == pytest.approx(k * math.sin(math.radians(4)))  # nose down: pitches up
     assert mx == pytest.approx(0.0, abs=1e-15)
-    assert effects.tilt_restoring_moment(k, (0.0, 0.0, 1.0)) == (0.0, 0.0, 0.0)  # level: none
+    assert tilt_stiffness.tilt_restoring_moment(k, (0.0, 0.0, 1.0)) == (0.0, 0.0, 0.0)  # level: none
 
 
 def _rates_derivative(vehicle, roll, pitch):
@@ -51,7 +51,7 @@ def test_plant_angular_acceleration_is_moment_over_inertia(roll_deg, pitch_deg):
     v = base.replace(effects=EffectSettings(tilt_stiffness_nm=k))
     roll, pitch = math.radians(roll_deg), math.radians(pitch_deg)
     delta = _rates_derivative(v, roll, pitch) - _rates_derivative(base, roll, pitch)
-    mx, my, _ = effects.tilt_restoring_moment(k, _down_body(roll, pitch))
+    mx, my, _ = tilt_stiffness.tilt_restoring_moment(k, _down_body(roll, pitch))
     i_xx, i_yy, _ = v.airframe.inertia_kg_m2
     # No aerostat: the body's mass matrix is diagonal in rotation, so ṗ = L / I_xx exactly
     # (the gyroscopic terms are the same in both and cancel in the difference).
@@ -81,20 +81,15 @@ def test_off_by_default_and_zero_changes_nothing():
 
 # ------------------------------------------------------------------ planted logs
 from aerostat_uav import fitting, moment_observer as mo  # noqa: E402
-from aerostat_uav.scenario import Scenario, Step, simulate  # noqa: E402
+from aerostat_uav.scenario import simulate, tilt_steps  # noqa: E402
 
 PLANTED_NM = 0.02  # 3.4 rad/s² per rad on the pendulum roll inertia: the loop still flies it
 ATTITUDE = ("roll_deg", "pitch_deg", "yaw_deg")
 
 
 def _steps_log(model, true_vehicle):
-    """The simulator's closed loop through roll and pitch set-point steps (the tilt must vary
-    within windows, or the observer absorbs a tilt moment as a constant)."""
-    steps = tuple(Step(t, ch, v) for t, ch, v in ((2.0, "roll_deg", 4.0), (3.5, "pitch_deg", -4.0),
-                                                    (5.0, "roll_deg", -3.0), (6.5, "pitch_deg", 3.0),
-                                                    (8.0, "roll_deg", 0.0), (9.0, "pitch_deg", 0.0)))
-    sc = Scenario("tilt_steps", 10.0, "hover", 1.0, 1.0, steps)
-    r = simulate(model, sc, true_vehicle=true_vehicle)
+    """The simulator's closed loop through roll and pitch set-point steps (``scenario.tilt_steps``)."""
+    r = simulate(model, tilt_steps(), true_vehicle=true_vehicle)
     return fitting.prepare(r.to_flightlog(rate_hz=50.0), 50.0, model.battery.voltage_v, name="tilt_steps")
 
 

@@ -69,7 +69,7 @@ PARAMETERS = {
         # lags that much, and a fit there absorbs something else.
         Parameter("differential_lag_s", 0.02, 0.0, 0.3, "s",
                   "first-order lag of the motors' command differences (the collective untouched)"),
-        # A lumped tilt stiffness (issue 10; effects.tilt_restoring_moment): ±0.5 N m is a
+        # A lumped tilt stiffness (issue 10; tilt_stiffness.tilt_restoring_moment): ±0.5 N m is a
         # natural frequency of 9 rad/s at the pendulum inertia, 5 rad/s at three times it:
         # beyond the attitude loop's own bandwidth, so a fit there absorbs something else.
         Parameter("tilt_stiffness_nm", 0.0, -0.5, 0.5, "N m",
