@@ -157,3 +157,45 @@ def test_with_the_observer_an_inertia_error_reads_as_a_stiffness(model, factor, 
     at three times the pendulum value."""
     k = _fit_k(model, _steps_log(model, _inertia_scaled(model, factor)), observed=True).values["tilt_stiffness_nm"]
     assert sign * k > 0.3 * PLANTED_NM
+
+
+# ------------------------------------------------------------------ the CLI: fit with the observer
+from aerostat_uav.cli import main  # noqa: E402
+from aerostat_uav.logs.reader import write_log  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def planted_csv(model, tmp_path_factory):
+    truth = model.replace(effects=EffectSettings(tilt_stiffness_nm=PLANTED_NM))
+    path = tmp_path_factory.mktemp("tilt") / "tilt_steps.csv"
+    write_log(simulate(model, tilt_steps(), true_vehicle=truth).to_flightlog(rate_hz=50.0), path)
+    return path
+
+
+def _fitted_k(text):
+    return float(next(line.split()[1] for line in text.splitlines() if line.startswith("tilt_stiffness_nm")))
+
+
+def test_cli_fits_the_stiffness_with_the_observer_on_the_attitude_channels(planted_csv, tmp_path, capsys):
+    args = ["fit", str(planted_csv), "--parameters", "tilt_stiffness_nm", "--channels", "roll_deg,pitch_deg,yaw_deg"]
+    assert main(args + ["--out", str(tmp_path / "plain")]) == 0
+    plain = _fitted_k(capsys.readouterr().out)
+    assert main(args + ["--disturbance", "held", "--out", str(tmp_path / "held")]) == 0
+    held = _fitted_k(capsys.readouterr().out)
+    # The library's numbers (the tests above): the plain fit within 10 %, the observed one low.
+    assert plain == pytest.approx(PLANTED_NM, rel=0.10)
+    assert 0.5 * PLANTED_NM < held < PLANTED_NM
+    assert "tilt_stiffness_nm = " in (tmp_path / "held" / "fitted-vehicle.toml").read_text()
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--disturbance", "held"], "--disturbance held needs --parameters"),
+    (["--channels", "roll_deg"], "--channels needs --parameters"),
+    (["--parameters", "tilt_stiffness_nm", "--channels", "roll_deg,bank"], "unknown channel 'bank'"),
+])
+def test_cli_fit_refuses_an_observer_or_channels_it_cannot_use_in_one_line(planted_csv, tmp_path, capsys, extra,
+                                                                           message):
+    code = main(["fit", str(planted_csv), "--out", str(tmp_path / "o")] + extra)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and message in err[0]
+    assert not (tmp_path / "o").exists()

@@ -55,6 +55,22 @@ def parse_parameters(text: str | None):
     return names
 
 
+def parse_channels(text: str | None):
+    """``--channels a,b`` → a tuple of fitted channels (None: every channel a log has)."""
+    from ..fitting import CHANNELS
+
+    if text is None:
+        return None
+    names = tuple(n.strip() for n in text.split(",") if n.strip())
+    bad = [n for n in names if n not in CHANNELS]
+    if not names or bad:
+        raise UsageError(f"--channels: {'unknown channel ' + repr(bad[0]) if bad else 'empty'}: allowed a "
+                         f"comma-separated list of {', '.join(CHANNELS)}")
+    if len(set(names)) != len(names):
+        raise UsageError(f"--channels names a channel twice: {text!r}")
+    return names
+
+
 def bound_lines(result) -> list[str]:
     """One line per fitted parameter at a bound: a finding, not a result."""
     return [f"{name} at {side} bound {bound:g}: a finding, not a result (the data push it past its range; "
@@ -95,6 +111,11 @@ def cmd_fit(args) -> int:
     from ..reporting import measured_vs_simulated, text_page
 
     parameters = parse_parameters(args.parameters)
+    channels = parse_channels(args.channels)
+    if args.disturbance == "held" and parameters is None:
+        raise UsageError("--disturbance held needs --parameters: the staged baseline is fitted without the observer")
+    if channels is not None and parameters is None:
+        raise UsageError("--channels needs --parameters: the staged baseline fits its own channels per stage")
     out = Path(args.out)
     paths = {k: out / f for k, f in (("toml", "fitted-vehicle.toml"), ("csv", "metrics.csv"), ("pdf", "fit-report.pdf"))}
     for p in paths.values():
@@ -106,7 +127,16 @@ def cmd_fit(args) -> int:
             if finding.severity == ERROR:  # saturated_motor, no_airborne, negative_altitude
                 raise UsageError(f"{log.meta['file']}: {finding}; refusing to fit it")
     series = [prepare(log, battery_v=base.battery.voltage_v, name=log.meta["file"]) for log in logs]
-    result = fit(series, base, parameters, horizon_s=args.horizon)
+    kw = {} if channels is None else {"channels": channels}
+    if args.disturbance == "held":
+        # The moment observer in every window (vertical too when altitude is fitted): what the
+        # attitude effects of docs/validation.md §3b are fitted with.
+        from ..moment_observer import fit_observed
+
+        result = fit_observed(series, base, parameters, horizon_s=args.horizon,
+                              vertical=channels is None or "altitude_m" in channels, **kw)
+    else:
+        result = fit(series, base, parameters, horizon_s=args.horizon, **kw)
     print(result.table().to_string(index=False, float_format=lambda x: f"{x:.4g}"))
     print(result.message)
     for line in bound_lines(result):
@@ -370,6 +400,14 @@ def register(sub) -> None:
     fitp.add_argument("--parameters", metavar="A,B,...",
                       help="fit these registry parameters (fitting.PARAMETERS) together on all channels, instead "
                            "of the two-stage baseline")
+    fitp.add_argument("--channels", metavar="A,B,...",
+                      help="with --parameters: fit on these channels only (e.g. roll_deg,pitch_deg,yaw_deg) "
+                           "(default: every channel the log has)")
+    fitp.add_argument("--disturbance", choices=("none", "held"), default="none",
+                      help="with --parameters: add to every window the unmodelled acceleration estimated from the "
+                           "0.5 s of log before it, held (moment_observer.fit_observed; vertical too when altitude "
+                           "is fitted), as the attitude effects of docs/validation.md 3b are fitted (e.g. "
+                           "--parameters tilt_stiffness_nm) (default: %(default)s)")
     add_output(fitp, required=True)
     fitp.set_defaults(func=cmd_fit)
 
