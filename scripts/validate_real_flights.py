@@ -618,9 +618,21 @@ def render_diagnosis(L, *, cg_moments, dec, diags, fit_keys, names, other, pwm_a
                      f"{' (unexplained)' if diags[k].unexplained else ''}." for k in fit_keys), ""]
 
 
-def render_user(L, *, beats, best_alt, dec, fit_keys, fitname, names, other, rm, xval_alt, **_):
+def render_user(L, *, beats, best_alt, dec, fit_keys, fitname, names, other, rm, xval_alt, attitude_skill=None, **_):
     """§7: what this means for a user."""
     one_alt = {k: rm(k, 1.0, fitname[k], "altitude_m") for k in fit_keys}
+    cell = _attitude_page.skill_cells(attitude_skill["rows"]) if attitude_skill else {}
+    head = {(k, c, h): cell.get((k, _attitude_page.HEADLINE, c, h), math.nan) for k in fit_keys
+            for c in ("roll_deg", "pitch_deg") for h in (0.25, 0.5)}
+    forecast = (
+        [f"- **Attitude forecast of a logged flight**: with the moment observer, the rotor effects, the tilt "
+         f"stiffness and both sensor models (*{_attitude_page.HEADLINE}*, §3b), the held-out roll and pitch skill "
+         f"against hold at 0.25 and 0.5 s is {min(head.values()):+.2f} to {max(head.values()):+.2f} over both pairs"
+         f" ({sum(v > 0 for v in head.values())} of {len(head)} above zero), smallest at 0.5 s fitted on "
+         f"{names[min(head, key=head.get)[0]]}: a thin margin, on two flights. The tilt stiffness is lumped "
+         "(`docs/tilt-stiffness.md`): fit it with `aerostat-sim fit --disturbance held` for forecasts of logged "
+         "flights; it does not belong in a closed-loop simulation with the project's controller."]
+        if head and all(math.isfinite(v) for v in head.values()) else [])
     d_c = dec.get("EXP_C")
     L += ["## 7. What this means for a user", "",
           "- **Altitude and thrust**: the fitted model predicts vertical motion over 0.5 s to "
@@ -641,6 +653,7 @@ def render_user(L, *, beats, best_alt, dec, fit_keys, fitname, names, other, rm,
                 < 1.1 * d_c['hold']['channels']['pitch_deg']['rmse'] else ": still worse than hold.") if d_c else "")
           + " Closed-loop studies (the simulator with its own controller) do not replay logged PWM, but their "
           "attitude dynamics rest on an inertia and a moment path these flights could not confirm.",
+          *forecast,
           "- **Horizontal velocity**: the in-sample fit beats hold at 0.5 s in "
           + "; ".join(f"{names[k]}: {', '.join(c for c in beats[(k, 0.5)] if c.startswith('v')) or 'neither'}"
                       for k in fit_keys) + ".",
@@ -653,8 +666,9 @@ def render_user(L, *, beats, best_alt, dec, fit_keys, fitname, names, other, rm,
           "gyro and accelerometer (`attitude_estimate`, `docs/attitude-estimate.md`), and the logged altitude's "
           "slope is a poor vertical speed (`vertical_speed`); model both when scoring a forecast against a log "
           "(`aerostat-sim validate --logged-attitude firmware --start-vz accelerometer`; §3b).",
-          "- **Still unexplained**: why the attitude responds so much less to PWM differences than the model "
-          "predicts (inertia at its bound with or without a CG moment); the structured residual left after the "
+          "- **Still unexplained**: why the attitude responds so much less to the fast PWM differences than the "
+          "model predicts (inertia at its bound with or without a CG moment; the tilt stiffness gives back the "
+          "slow, tilt-following part of the answer but does not explain it); the structured residual left after the "
           "diagnosis; and the aerostat itself, of which no flight exists here.", ""]
 
 
