@@ -148,11 +148,15 @@ def cmd_fit(args) -> int:
         rows += _metrics_rows("after (fitted)", result.vehicle, s, horizons)
     table = pd.DataFrame(rows)
     print(table.to_string(index=False, float_format=lambda x: f"{x:.4g}"))
+    if args.disturbance == "held":
+        print("metrics and figures: the plain model's prediction, without the observer the fit used "
+              "(aerostat-sim validate --disturbance held scores it with the observer)")
     figures = []
     for s in series:
         meas, pred = prediction_trace(result.vehicle, s, 1.0)
         fig = measured_vs_simulated(meas, pred, [c for c in s.channels])
-        fig.suptitle(f"{s.name}: measured vs 1 s prediction of the fitted model")
+        fig.suptitle(f"{s.name}: measured vs 1 s prediction of the fitted model"
+                     + (" (plain: without the observer it was fitted with)" if args.disturbance == "held" else ""))
         figures.append(fig)
     figures.append(text_page("Fitted parameters", result.table().to_string(index=False).splitlines()
                              + ["", result.message, *bound_lines(result)]))
