@@ -175,7 +175,9 @@ def swing_frequencies(vehicle: Vehicle, mp: MassProperties | None = None) -> tup
 
     ``ω² = k / (M_rr − M_tr²/M_tt)`` with ``k = (W r_g − B r_b)_z`` the restoring stiffness and
     the 6×6 mass matrix (added mass included); the same formula as
-    ``stability.pendulum_frequency``. NaN where ``k ≤ 0`` (no pendulum).
+    ``stability.pendulum_frequency``. NaN where ``k ≤ 0`` (no pendulum). The buoyancy pendulum's
+    alone: a tilt stiffness (``EffectSettings.tilt_stiffness_nm``), which the plant adds to the same
+    arm, is left out (it is no weight or buoyancy; the linearised modes of ``stability`` include it).
     """
     mp = mp if mp is not None else mass_properties(vehicle)
     mm = mp.mass_matrix

@@ -2,7 +2,7 @@
 
 One function, as ``motor_lag`` holds the differential motor lag: the effect is no physics of the
 rigid body or its rotors but the tilt-following part of a closed-loop flight's attitude that the
-model's answer to the logged PWM lacks (docs/validation.md §3b; docs/model.md §5). The plant
+model's answer to the logged PWM lacks (docs/validation.md §3b, docs/tilt-stiffness.md; docs/model.md §3). The plant
 applies it (``plant.make_plant_rhs``, folded into the pendulum arm); the field is
 ``EffectSettings.tilt_stiffness_nm``, the fit parameter ``tilt_stiffness_nm``.
 """

@@ -474,23 +474,29 @@ def _tilt_stiffness(st, cell, names, fit_keys, other) -> list[str]:
                          f"{_sk(cell.get((k, ref, c, h), math.nan))}" for k in fit_keys)
 
     joint_d = _gain(cell, fit_keys, TILT_JOINT, "observer + rate_damping + flapping", att)
-    fl = "flapping_moment_coeff"
-    fl_ratio = {k: fits[(k, TILT_JOINT)].values[fl] / fits[(k, "observer + rate_damping + flapping")].values[fl]
-                for k in fit_keys if (k, TILT_JOINT) in fits and (k, "observer + rate_damping + flapping") in fits
-                and fits[(k, "observer + rate_damping + flapping")].values.get(fl)}
-    return [
+    fl, rdf = "flapping_moment_coeff", "observer + rate_damping + flapping"
+    fl_ratio = {k: fits[(k, TILT_JOINT)].values[fl] / fits[(k, rdf)].values[fl]
+                for k in fit_keys if (k, TILT_JOINT) in fits and (k, rdf) in fits and fits[(k, rdf)].values.get(fl)}
+    joint_bounds = sorted({p for k in fit_keys if (k, TILT_JOINT) in fits for p in fits[(k, TILT_JOINT)].at_bound})
+    # What the prose below rests on, checked on this run's numbers (a sentence is printed only when it holds).
+    inertia_at_bound = all("inertia_scale" in fits[(k, rdf)].at_bound for k in fit_keys if (k, rdf) in fits)
+    all_positive = all(x > 0 for x in ks)
+    pair_cells = "; ".join(f"{names[k]} → {names[other[k]]} {c.split('_')[0]} {res[c]['angle at start']:+.2f}"
+                           for (k, o), res in st["residual"].items() for c in ATT) if st.get("residual") else "n/a"
+    text = [
         "**A tilt stiffness.** The residual of *all* follows the tilt at the window's start (the residual table "
-        "below, correlation of the 0.5 s window-end error with the angle at the start: " + ", ".join(
-            f"{names[k]} → {names[o]} {c.split('_')[0]} {res[c]['angle at start']:+.2f}"
-            for (k, o), res in st["residual"].items() for c in ATT) + "): the real attitude returns towards "
-        "level within a window more than the model answering the logged PWM does, and the stronger pull of the "
-        "firmware-filter probes scores better for the same reason. The candidate for it is one moment, "
-        "K (ẑ × ĝ) with ĝ the world's down in body axes (`tilt_stiffness.tilt_restoring_moment`, `EffectSettings."
-        "tilt_stiffness_nm`): −K sin φ cos θ in roll, −K sin θ in pitch, the form of a pendulum's moment. "
-        f"*{TILT_REFIT}*: K fitted on the fit flight alone, the *all* vehicle held (the candidate refitted on the "
-        "current model, as the diagnosis refits one; the attitude stage's objective, with the observer, on the "
-        "centred series): " + "; ".join(f"{names[k]} {fitted(k, TILT_REFIT)}" for k in fit_keys)
+        "below, correlation of the 0.5 s window-end error with the angle at the start: " + pair_cells + "; "
+        "`docs/tilt-stiffness.md` gives the same correlation on each fit flight's own windows): the real attitude "
+        "returns towards level within a window more than the model answering the logged PWM does, and the "
+        "stronger pull of the firmware-filter probes scores better for the same reason. The candidate for it is "
+        "one moment, K (ẑ × ĝ) with ĝ the world's down in body axes (`tilt_stiffness.tilt_restoring_moment`, "
+        "`EffectSettings.tilt_stiffness_nm`): −K sin φ cos θ in roll, −K sin θ in pitch, the form of a pendulum's "
+        f"moment. *{TILT_REFIT}*: K fitted on the fit flight alone, the *all* vehicle held (the candidate refitted "
+        "on the current model, as the diagnosis refits one; the attitude stage's objective, with the observer, on "
+        "the centred series): " + "; ".join(f"{names[k]} {fitted(k, TILT_REFIT)}" for k in fit_keys)
         + (f", the two airframe families within {spread * 100:.0f} % of each other" if math.isfinite(spread) else "")
+        + (" (both vehicles carry the inertia at its upper bound, so the agreement is of K/I as much as of K)"
+           if inertia_at_bound else "")
         + ". That is a natural frequency √(K/I) of " + "; ".join(freq) + ". "
         f"*{ALL_TILT}* scores that vehicle as *all*; *{ALL_SENSORS_TILT}* as *{ALL_SENSORS}*. "
         "Roll 0.25 s " + vs(ALL_SENSORS_TILT, ALL_SENSORS, "roll_deg", 0.25) + "; 0.5 s "
@@ -504,34 +510,33 @@ def _tilt_stiffness(st, cell, names, fit_keys, other) -> list[str]:
         f"sensors, {n_plain} without.", "",
         f"Fitted with the whole attitude stage instead (*{TILT_JOINT}*: inertia, horizontal drag, rate damping, "
         "flapping and K together): " + joint + ". Against *observer + rate_damping + flapping* its eight attitude "
-        f"cells change by {_span(joint_d)} ({_better(joint_d)}). Free together, K trades against the flapping "
-        "coefficient (in a closed-loop hover a tilt is followed by the speed it makes, and flapping answers the "
-        "speed; flapping with K against without: " + "; ".join(
-            f"{names[k]} {fl_ratio[k]:.1f} times" for k in fit_keys if k in fl_ratio)
-        + "), and the inertia stays at its bound: K does not explain why the rigid body answers the PWM "
-        "differences less than the pendulum inertia says (§5). Held at the *all* vehicle it is one parameter fitted "
-        "on one flight that carries to the other airframe.", "",
-        "What K is (`docs/tilt-stiffness.md`, made by `scripts/tilt_stiffness_study.py`, with the numbers). No "
-        "weight or buoyancy makes it: without an aerostat the body origin is the CG and gravity has no moment "
-        "about it. It is the lumped tilt-proportional part of what these closed-loop flights do beyond the model's "
-        "answer to the logged PWM. Scored against the TU Delft motion capture's attitude instead of the navdata's, "
-        "K improves the held-out forecast too: the return towards level is in the airframe's motion, not only in "
-        "the firmware's estimate. Planted logs of the simulator's closed loop show how such a part arises: with "
-        "nothing planted, a plant with less roll and pitch inertia than the model gives a positive K in the "
-        "observed fit, one with more a negative K, because the loop's PWM differences follow the tilt and a model "
-        "that answers them too weakly misses a moment that follows the tilt (`tests/test_tilt_stiffness.py`). "
-        "One reading fits a positive K on both flights and an inertia at its bound, three times the pendulum's "
-        "(§5): the fit needs that inertia to damp the model's answer to the fast PWM differences, and K gives "
-        "back its answer to the slow, tilt-following ones, which that inertia makes too weak; a hypothesis these "
-        "flights do not test further. The observed fit also gives about three quarters of a planted K, so the "
-        "fitted values are low rather than high. K is a property of the AR.Drone 2.0 flying under its own firmware "
-        "and of this model's inertia, found on both airframe families with one value, not of the rigid body: it "
-        "belongs to the forecast of a logged flight, whose PWM carries the firmware's loop, and not to a "
-        "closed-loop simulation with the project's own controller (`aerostat-sim run`). So it is no field of a "
-        "preset.", "",
+        f"cells change by {_span(joint_d)} ({_better(joint_d)}). Free together, "
+        + (", ".join(joint_bounds) + " end at a bound on at least one flight, " if joint_bounds else "")
+        + "the flapping coefficient moves to " + "; ".join(f"{fl_ratio[k]:.1f} times its value without K on "
+                                                          f"{names[k]}" for k in fl_ratio)
+        + ": these flights do not determine the five together. Held at the *all* vehicle, K is one parameter "
+        "fitted on one flight and carried to the other airframe.", "",
+        "What K is (`docs/tilt-stiffness.md`, made by `scripts/tilt_stiffness_study.py`, with the numbers: the "
+        "motion-capture attitude and planted logs). No weight or buoyancy makes it: without an aerostat the body "
+        "origin is the CG and gravity has no moment about it. It is the lumped tilt-proportional part of what "
+        "these closed-loop flights do beyond the model's answer to the logged PWM. On planted logs of the "
+        "simulator's closed loop an inertia error alone reads as a stiffness (the loop's PWM differences follow "
+        "the tilt, so a model that answers them too weakly misses a moment that follows the tilt)"
+        + ("; a positive K on both flights, with the inertia at its upper bound on both, is what a model too "
+           "heavy for the loop's slow, tilt-following commands would show, while the bound itself says the fit "
+           "wants the model's answer to the fast PWM differences weaker still (§5): one reading, which these "
+           "flights do not test further" if all_positive and inertia_at_bound else "")
+        + ". So K is a property of the AR.Drone 2.0 flying under its own firmware together with this model's "
+        "inertia, not of the rigid body: it belongs to the forecast of a logged flight, whose PWM carries the "
+        "firmware's loop, and not to a closed-loop simulation with the project's own controller (`aerostat-sim "
+        "run`), which simulates the loop instead. No preset sets it.", "",
         "Disclosure: this candidate was built in session 7 after a scratch sweep of a fixed tilt stiffness had been "
-        "scored on both flights, the held-out one included (not on this page); the value on this page comes from the "
-        "fit flight alone, by the fit above, and the headline changed to this row with it.", ""]
+        "scored on both flights, the held-out one included (not on this page), and the residual it answers is the "
+        "held-out residual above; the value on this page comes from the fit flight alone, by the fit above, and "
+        "the headline changed to this row with it. With three such choices made on these two flights (the two "
+        "sensor models and K) and no third flight with logged PWM to confirm them, the headline's count of targets "
+        "met is optimistic: a selection on these flights, not a test on unseen ones.", ""]
+    return text
 
 
 def _sig(x) -> str:

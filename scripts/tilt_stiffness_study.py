@@ -59,6 +59,8 @@ HORIZONS_S = (0.25, 0.5, 1.0)
 K_GRID_NM = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5)  # fixed K for the in-sample profile [N m]
 PLANTED_NM = 0.02  # as tests/test_tilt_stiffness.py [N m]
 PLANTED_RATE_HZ = 50.0
+#: The real fits' regime for the second set of planted logs: K and the inertia scale they end at.
+REAL_PLANTED_NM, REAL_INERTIA_SCALE = 0.3, 3.0
 ATTITUDE = ("roll_deg", "pitch_deg", "yaw_deg")
 
 
@@ -116,7 +118,7 @@ def real_flights() -> dict:
     causal = {k: fitting.prepare(l, name=k, causal=True) for k, l in logs.items()}
     segments = {k: trim_calibration.calibration_segment(s) for k, s in centred.items()}
     scored = {k: trim_calibration.excluding(s, segments[k]) for k, s in causal.items()}
-    every, tilt_fit, tilted, profile = {}, {}, {}, {}
+    every, tilt_fit, tilted, profile, own_residual = {}, {}, {}, {}, {}
     for k, s in centred.items():
         base = fitting.fit(s, preset, None, horizon_s=0.5)
         every[k], _, _ = ats.all_vehicle(s, preset, base)
@@ -125,6 +127,8 @@ def real_flights() -> dict:
         # In sample: the fit flight's own windows after its calibration segment, K fixed on a grid.
         profile[k] = {kk: attitude_skill(apply_parameters(every[k], {"tilt_stiffness_nm": kk}), scored[k],
                                          centred[k].airborne, (0.25, 0.5)) for kk in K_GRID_NM}
+        # The residual's tilt correlation on the fit flight's own windows: the candidate seen without the other flight.
+        own_residual[k] = ats.residual_correlations(every[k], scored[k], centred[k].airborne)
         print(f"{k}: K = {tilt_fit[k].values['tilt_stiffness_nm']:.4f} N m", flush=True)
     held = {}
     for k in FLIGHTS:
@@ -135,10 +139,12 @@ def real_flights() -> dict:
     if mocap_log is not None:
         c_ot = fitting.prepare(mocap_log, name="TUD, OptiTrack attitude", causal=True)
         s_ot = trim_calibration.excluding(c_ot, segments["TUD"])
-        for k in FLIGHTS:
+        for k in FLIGHTS:  # the TUD-fitted vehicle scored on its own flight: in sample, labelled so
             for label, v in (("all", every[k]), ("all + tilt_stiffness", tilted[k])):
-                held[(k, label, "mocap")] = attitude_skill(v, s_ot, centred["TUD"].airborne)
+                held[(k, label, "mocap" if k != "TUD" else "mocap, in sample")] = attitude_skill(
+                    v, s_ot, centred["TUD"].airborne)
     return {"every": every, "tilt_fit": tilt_fit, "tilted": tilted, "profile": profile, "held": held,
+            "own_residual": own_residual,
             "mocap": mocap, "segments": {k: (float(centred[k].t[a] - centred[k].t[0]),
                                             float(centred[k].t[b - 1] - centred[k].t[0]))
                                         for k, (a, b) in segments.items()}}
@@ -158,6 +164,16 @@ def planted() -> list[dict]:
     def scaled(f):
         return model.replace(airframe=dataclasses.replace(model.airframe, inertia_kg_m2=(f * ixx, f * iyy, izz)))
 
+    heavy = scaled(REAL_INERTIA_SCALE)  # the real fits' regime: three times the pendulum inertia, K near 0.3 N m
+
+    def heavy_scaled(f):
+        return heavy.replace(airframe=dataclasses.replace(heavy.airframe, inertia_kg_m2=(
+            f * REAL_INERTIA_SCALE * ixx, f * REAL_INERTIA_SCALE * iyy, REAL_INERTIA_SCALE * izz)))
+
+    real = tuple((f"K = {REAL_PLANTED_NM:g} N m planted, model at {REAL_INERTIA_SCALE:g} × the pendulum inertia, "
+                  f"plant inertia × {f:g}", heavy,
+                  heavy_scaled(f).replace(effects=EffectSettings(tilt_stiffness_nm=REAL_PLANTED_NM)), REAL_PLANTED_NM)
+                 for f in (1.0, 0.7, 1.3))
     cases = (("K planted, same inertia", model.replace(effects=EffectSettings(tilt_stiffness_nm=PLANTED_NM)), PLANTED_NM),
              ("nothing planted, same inertia", None, 0.0),
              ("K planted, plant inertia × 1.3", scaled(1.3).replace(effects=EffectSettings(tilt_stiffness_nm=PLANTED_NM)),
@@ -165,10 +181,10 @@ def planted() -> list[dict]:
              ("nothing planted, plant inertia × 0.7", scaled(0.7), 0.0),
              ("nothing planted, plant inertia × 1.3", scaled(1.3), 0.0))
     rows = []
-    for label, truth, k_true in cases:
-        s = _planted_series(model, truth)
-        plain = fitting.fit(s, model, ("tilt_stiffness_nm",), channels=ATTITUDE, horizon_s=0.5)
-        obs = mo.fit_observed(s, model, ("tilt_stiffness_nm",), channels=ATTITUDE, horizon_s=0.5)
+    for label, start, truth, k_true in tuple((c[0], model, c[1], c[2]) for c in cases) + real:
+        s = _planted_series(start, truth)
+        plain = fitting.fit(s, start, ("tilt_stiffness_nm",), channels=ATTITUDE, horizon_s=0.5)
+        obs = mo.fit_observed(s, start, ("tilt_stiffness_nm",), channels=ATTITUDE, horizon_s=0.5)
         rows.append({"case": label, "planted": k_true, "plain": plain.values["tilt_stiffness_nm"],
                      "observed": obs.values["tilt_stiffness_nm"]})
         print(f"planted: {label}: plain {rows[-1]['plain']:+.4f}, observed {rows[-1]['observed']:+.4f}", flush=True)
@@ -207,11 +223,24 @@ def render(r, rows, seconds, commit) -> str:
                                                                         for b in body] + [""]
     best = {k: max(K_GRID_NM, key=lambda kk: np.mean([r["profile"][k][kk][(c, h)] for c in ("roll_deg", "pitch_deg")
                                                         for h in (0.25, 0.5)])) for k in keys}
+    fitted_k = {k: r["tilt_fit"][k].values[P] for k in keys}
+    below = all(fitted_k[k] < best[k] for k in keys)
+    own = r["own_residual"]
     L += ["The grid's best in-sample K (mean of the four roll and pitch cells): " + "; ".join(
-        f"{NAMES[k]} {best[k]:g} N m against the fitted {r['tilt_fit'][k].values[P]:.3f}" for k in keys)
+        f"{NAMES[k]} {best[k]:g} N m against the fitted {fitted_k[k]:.3f}" for k in keys)
         + ". The fit minimises the window error of every attitude channel (yaw too) on the centred series, not "
-        "this skill; both place K at a few tenths of a newton metre on both airframes, the fit below the skill's "
-        "best, as §3 finds a fit with the observer to fall short of a planted K.", "",
+        "this skill" + ("; on both flights the fitted K lies below the grid's best." if below else "."), "",
+        "The candidate seen on the fit flight alone: the correlation of *all*'s 0.5 s window-end error with the "
+        "angle at the window's start, on each flight's own windows after its calibration segment "
+        "(`attitude_skill.residual_correlations`, as docs/validation.md §3b's held-out table): " + "; ".join(
+            f"{NAMES[k]} roll {own[k]['roll_deg']['angle at start']:+.2f}, pitch "
+            f"{own[k]['pitch_deg']['angle at start']:+.2f} ({own[k]['windows']} windows)" for k in keys)
+        + ". " + " ".join(
+            f"On {NAMES[k]} it is positive on both axes: that flight's own residual points to the candidate without "
+            "the other flight." if all(own[k][c]["angle at start"] > 0 for c in ("roll_deg", "pitch_deg")) else
+            f"On {NAMES[k]} it is not positive on both axes: there the candidate is not visible in sample, and K "
+            "fitted there carries what the fit finds, not what its residual table shows." for k in keys),
+        "",
         "## 2. Held out: navdata attitude and motion-capture attitude", "",
         "Skill against holding the last value, roll / pitch, fitted on one flight and scored on the other after "
         "its calibration segment (the observer's prediction, vertical too: §3b's rows *all* and *all + "
@@ -232,7 +261,9 @@ def render(r, rows, seconds, commit) -> str:
     body = []
     for (k, label, src), sk in r["held"].items():
         o = next(x for x in keys if x != k)
-        body.append([f"{NAMES[k]} → {NAMES[o]}", "navdata" if src == "navdata" else "motion capture", label]
+        scored_on = "TUD" if src.startswith("mocap") else o
+        body.append([f"{NAMES[k]} → {NAMES[scored_on]}", {"navdata": "navdata", "mocap": "motion capture",
+                                                           "mocap, in sample": "motion capture (in sample)"}[src], label]
                     + [f"{_sk(sk[('roll_deg', h)])} / {_sk(sk[('pitch_deg', h)])}" for h in HORIZONS_S])
     L += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)] + ["| " + " | ".join(b) + " |" for b in body]
     L += [""]
@@ -243,39 +274,59 @@ def render(r, rows, seconds, commit) -> str:
             f"{min(diffs['navdata']):+.2f} to {max(diffs['navdata']):+.2f} "
             f"(better in {sum(d > 0 for d in diffs['navdata'])} of {len(diffs['navdata'])} cells)")
     if diffs["mocap"]:
-        text += (f", and against the motion capture by {min(diffs['mocap']):+.2f} to {max(diffs['mocap']):+.2f} "
-                 f"(better in {sum(d > 0 for d in diffs['mocap'])} of {len(diffs['mocap'])}). The return towards "
-                 "level that K adds is in the airframe's motion, measured outside the drone, not only in the "
-                 "firmware's estimate of it")
-    L += [text + ".", "",
+        text += (f"; against the motion capture, held out (fitted on {NAMES['EXP_C']}), by "
+                 f"{min(diffs['mocap']):+.2f} to {max(diffs['mocap']):+.2f} (better in "
+                 f"{sum(d > 0 for d in diffs['mocap'])} of {len(diffs['mocap'])})"
+                 + (". The return towards level that K adds is then in the airframe's motion, measured outside the "
+                    "drone, not only in the firmware's estimate of it" if all(d > 0 for d in diffs["mocap"]) else ""))
+        below_hold = [f"{c.split('_')[0]} {h:g} s" for c in ("roll_deg", "pitch_deg") for h in HORIZONS_S
+                      if r["held"][("EXP_C", "all + tilt_stiffness", "mocap")][(c, h)] <= 0]
+        text += ("; with K the absolute skill against the motion capture is still at or below hold at "
+                 + ", ".join(below_hold) + " (the angle scale above)" if below_hold else "")
+    L += [text + ". The rows marked in sample score the TU Delft-fitted vehicle on its own flight's motion "
+          "capture: no held-out result, shown for the change K makes there.", "",
           "## 3. Planted logs: what a fitted K means", "",
           f"The simulator's closed loop (its own PID controller, `scenario.tilt_steps`: roll and pitch set-point "
-          f"steps of 3-4°), logged at {PLANTED_RATE_HZ:g} Hz, fitted from `ardrone2_measured` with K alone on the "
-          f"attitude channels (0.5 s windows), plain and with the moment observer; K planted = {PLANTED_NM:g} N m "
-          "(the same logs as `tests/test_tilt_stiffness.py`):", "",
+          f"steps of 3-4°), logged at {PLANTED_RATE_HZ:g} Hz, fitted with K alone on the attitude channels (0.5 s "
+          f"windows), plain and with the moment observer: from `ardrone2_measured` with K = {PLANTED_NM:g} N m "
+          f"planted (the logs of `tests/test_tilt_stiffness.py`), and from that vehicle at {REAL_INERTIA_SCALE:g} "
+          f"times its inertia with {REAL_PLANTED_NM:g} N m planted, the real fits' regime:", "",
           "| log | planted K [N m] | fitted, plain | fitted, with the observer |", "|---|---|---|---|"]
     L += [f"| {x['case']} | {x['planted']:g} | {x['plain']:+.4f} | {x['observed']:+.4f} |" for x in rows]
     by = {x["case"]: x for x in rows}
     same = by["K planted, same inertia"]
     light, heavy = by["nothing planted, plant inertia × 0.7"], by["nothing planted, plant inertia × 1.3"]
-    L += ["", f"The plain fit recovers a planted K to {abs(same['plain'] / PLANTED_NM - 1) * 100:.0f} %; with the "
-          f"observer, as on the real flights, it gives {same['observed'] / PLANTED_NM:.2f} of it (the observer, "
-          "estimated over the 0.5 s before each window from smoothed rates, takes up part of a moment that follows "
-          "the tilt): a fitted K is low rather than high. With nothing planted, an inertia error alone makes a "
-          f"stiffness: a plant with 0.7 of the model's roll and pitch inertia gives {light['observed']:+.4f} N m "
-          f"with the observer, one with 1.3 of it {heavy['observed']:+.4f} N m. In a closed loop the PWM differences "
-          "follow the tilt, so a model that answers them too weakly (too much inertia) misses a moment that follows "
-          "the tilt, and K makes it up; with the plant heavier than the model as well as a planted K, the observed "
-          f"fit gives {by['K planted, plant inertia × 1.3']['observed']:+.4f} N m: a fitted K mixes a stiffness "
-          "with the inertia's error and cannot tell them apart. The real flights' K is positive, and their "
-          "inertia sits at its upper bound, three times the pendulum value (docs/validation.md §5). One reading "
-          "fits both: the fit needs that inertia to damp the model's answer to the fast PWM differences, and K "
-          "gives back its answer to the slow, tilt-following ones, which that inertia makes too weak. Read K as "
-          "that, a hypothesis these flights do not test further: the slow part of the airframe's answer to its "
+    both = by["K planted, plant inertia × 1.3"]
+    real = [x for x in rows if x["case"].startswith(f"K = {REAL_PLANTED_NM:g} N m planted")]
+    ratios = [x["observed"] / x["planted"] for x in real]
+    sign = light["observed"] > 0 > heavy["observed"]
+    L += ["", f"The plain fit recovers the small planted K to {abs(same['plain'] / PLANTED_NM - 1) * 100:.0f} %; "
+          f"with the observer, as on the real flights, it gives {same['observed'] / PLANTED_NM:.2f} of it (the "
+          "observer, estimated over the 0.5 s before each window from smoothed rates, takes up part of a moment "
+          f"that follows the tilt). In the real fits' regime ({REAL_PLANTED_NM:g} N m with {REAL_INERTIA_SCALE:g} "
+          f"times the pendulum inertia) the observed fit gives {ratios[0]:.2f} of the planted K with the plant's "
+          f"inertia the model's, {min(ratios[1:]):.2f} to {max(ratios[1:]):.2f} with it 0.7 or 1.3 times the "
+          "model's. With nothing planted, an inertia error alone makes a stiffness: a plant with 0.7 of the model's "
+          f"roll and pitch inertia gives {light['observed']:+.4f} N m with the observer, one with 1.3 of it "
+          f"{heavy['observed']:+.4f} N m, and with 1.3 of it and K planted the observed fit gives "
+          f"{both['observed']:+.4f} N m for a planted {PLANTED_NM:g}. So a fitted K mixes a stiffness with the "
+          "inertia's error and these fits cannot tell them apart"
+          + (": a model that answers the loop's tilt-following PWM differences too weakly (too much inertia) "
+             "misses a moment that follows the tilt, and K makes it up; one too strong, the opposite" if sign else "")
+          + ". The real flights' K is "
+          + ("positive on both" if all(r["tilt_fit"][k].values[P] > 0 for k in keys) else "not positive on both")
+          + ", with the inertia of the *all* vehicle "
+          + ("at its upper bound on both" if all(
+              x.airframe.inertia_kg_m2[0] >= (1 - fitting.BOUND_RTOL) * fitting.PARAMETERS["inertia_scale"].upper
+              * presets.get("ardrone2_measured").airframe.inertia_kg_m2[0] for x in r["every"].values())
+             else "not at its bound on both")
+          + " (docs/validation.md §5). One reading fits that, and these flights do not test it further: the fit "
+          "needs that inertia to weaken the model's answer to the fast PWM differences, and K gives back its "
+          "answer to the slow, tilt-following ones. Read K as the slow part of the airframe's answer to its "
           "firmware's PWM, which this rigid body and rotor map with one inertia cannot give at both frequencies, "
-          "not a moment of the air or the structure. It "
-          "belongs in forecasts of logged flights (whose PWM carries the firmware's loop) and not in a closed-loop "
-          "simulation with the project's own controller, so no preset carries it.", ""]
+          "not as a moment of the air or the structure. It belongs in forecasts of logged flights (whose PWM "
+          "carries the firmware's loop) and not in a closed-loop simulation with the project's own controller, "
+          "so no preset sets it.", ""]
     return "\n".join(L)
 
 

@@ -132,6 +132,19 @@ def test_the_tilt_stiffness_paragraph_prints_its_own_rows_numbers(page):
     assert "0.5 s fitted on IST EXP_C +0.07 against -0.09; fitted on TUD flight -0.13 against +0.01" in text
     # met: EXP_C's six cells (0.05 .. 0.15) only
     assert "it meets 6 of 12 with the sensors" in text
-    assert "IST EXP_C 5.0 times; TUD flight 0.8 times" in text
+    assert ("5.0 times its value without K on IST EXP_C; 0.8 times its value without K on TUD flight" in text
+            and "tilt_stiffness_nm end at a bound" in text)
+    i_xx, i_yy, _ = vehicle.airframe.inertia_kg_m2
+    assert f"IST EXP_C {(0.30 / i_xx) ** 0.5:.1f} / {(0.30 / i_yy) ** 0.5:.1f} rad/s" in text
+    assert f"{0.33 / vehicle.weight_n * 100:.1f} cm of equivalent pendulum arm" in text
+    # with the sensors: EXP_C +0.15..+0.18, TUD −0.15..−0.12; without: ALL_TILT 0.01 over ALL 0.0 everywhere
+    assert "by -0.15 to +0.18 (better in 4 of 8) with the sensors, by +0.01 to +0.01 (better in 8 of 8)" in text
+    assert "12 without" in text
+    # No inertia at its bound in these fits: the reading that rests on it is left out.
+    assert "too heavy for the loop" not in text and "agreement is of K/I" not in text
+    fits[("EXP_C", "observer + rate_damping + flapping")].at_bound["inertia_scale"] = ("upper", 3.0)
+    fits[("TUD", "observer + rate_damping + flapping")].at_bound["inertia_scale"] = ("upper", 3.0)
+    text = "\n".join(page._tilt_stiffness(st, cell, names, fit_keys, other))
+    assert "too heavy for the loop" in text and "agreement is of K/I" in text
     assert "tilt_stiffness_nm = 0.5 ± n/a **upper bound**" in text
     assert "IST EXP_C → TUD flight roll +0.60" in text and "TUD flight → IST EXP_C pitch +0.10" in text

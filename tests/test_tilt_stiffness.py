@@ -1,8 +1,9 @@
 """The tilt stiffness (issue 10): a lumped restoring moment K (ẑ × ĝ), fitted on real flights.
 
 Against closed forms: the moment of ``tilt_stiffness.tilt_restoring_moment`` at a known tilt, the
-plant's angular acceleration against moment / inertia, and its equivalence with the plant's
-own pendulum term (a weight hung K / W below the body origin makes the same moment).
+plant's angular acceleration against moment / inertia, and, with an aerostat (added mass couples
+surge and pitch) and a leaking one (the arm changes with time), the plant's generalised force
+M Δν̇ against the same moment; then planted logs and the CLI.
 """
 
 from __future__ import annotations
@@ -60,12 +61,33 @@ def test_plant_angular_acceleration_is_moment_over_inertia(roll_deg, pitch_deg):
     assert delta[2] == pytest.approx(0.0, abs=1e-12)
 
 
+@pytest.mark.parametrize("leak, t", [(None, 0.0), (0.01, 0.0), (0.01, 50.0)])
+def test_with_an_aerostat_and_a_leak_the_generalised_force_is_the_moment(leak, t):
+    # gt_mab: the mass matrix couples surge with pitch and sway with roll, so compare M Δν̇ (the
+    # six generalised forces) with the moment, at the start of a leak and 50 s into it.
+    base = au.presets.get("gt_mab")
+    fx = EffectSettings(helium_leak_rate=leak)
+    k = 0.02
+    with_k = base.replace(effects=dataclasses.replace(fx, tilt_stiffness_nm=k))
+    without = base.replace(effects=fx)
+    roll, pitch = math.radians(5.0), math.radians(-3.0)
+    s = plant.initial_state(position_ned=(0, 0, -1.0), euler_rad=(roll, pitch, 0.2), rates=(0.1, -0.05, 0.02))
+    d = [np.array(plant.make_plant_rhs(v)(t, list(s), (100.0,) * 4, v.battery.voltage_v)) for v in (with_k, without)]
+    delta = np.concatenate([(d[0] - d[1])[3:6], (d[0] - d[1])[10:13]])
+    wrench = plant.mass_properties(with_k).mass_matrix @ delta
+    mx, my, mz = tilt_stiffness.tilt_restoring_moment(k, _down_body(roll, pitch))
+    np.testing.assert_allclose(wrench, [0.0, 0.0, 0.0, mx, my, mz], atol=1e-12 + 1e-9 * k)
+
+
 def test_fit_parameter_applies_to_the_effect_and_its_bounds_are_checked():
     base = au.presets.get("ardrone2_measured")
     v = apply_parameters(base, {"tilt_stiffness_nm": 0.31})
     assert v.effects.tilt_stiffness_nm == pytest.approx(0.31)
     p = PARAMETERS["tilt_stiffness_nm"]
-    assert p.lower < 0.0 < p.upper
+    assert p.lower == -p.upper
+    # The bound's reasoning (fitting/parameters.py): at the pendulum inertia ±0.5 N m is a natural
+    # frequency of 9 rad/s, beyond the attitude loop's bandwidth.
+    assert math.sqrt(p.upper / base.airframe.inertia_kg_m2[0]) == pytest.approx(9.2, abs=0.1)
     with pytest.raises(ParameterError, match="tilt_stiffness_nm"):
         EffectSettings(tilt_stiffness_nm=float("nan"))
     with pytest.raises(ParameterError, match="tilt_stiffness_nm"):
