@@ -511,8 +511,8 @@ def _tilt_stiffness(st, cell, names, fit_keys, other) -> list[str]:
         f"Fitted with the whole attitude stage instead (*{TILT_JOINT}*: inertia, horizontal drag, rate damping, "
         "flapping and K together): " + joint + ". Against *observer + rate_damping + flapping* its eight attitude "
         f"cells change by {_span(joint_d)} ({_better(joint_d)}). Free together, "
-        + (", ".join(joint_bounds) + " end at a bound on at least one flight, " if joint_bounds else "")
-        + "the flapping coefficient moves to " + "; ".join(f"{fl_ratio[k]:.1f} times its value without K on "
+        + (" and ".join(joint_bounds) + " end at a bound on at least one flight and " if joint_bounds else "")
+        + "the flapping coefficient moves to " + " and ".join(f"{fl_ratio[k]:.1f} times its value without K on "
                                                           f"{names[k]}" for k in fl_ratio)
         + ": these flights do not determine the five together. Held at the *all* vehicle, K is one parameter "
         "fitted on one flight and carried to the other airframe.", "",

@@ -132,7 +132,7 @@ def test_the_tilt_stiffness_paragraph_prints_its_own_rows_numbers(page):
     assert "0.5 s fitted on IST EXP_C +0.07 against -0.09; fitted on TUD flight -0.13 against +0.01" in text
     # met: EXP_C's six cells (0.05 .. 0.15) only
     assert "it meets 6 of 12 with the sensors" in text
-    assert ("5.0 times its value without K on IST EXP_C; 0.8 times its value without K on TUD flight" in text
+    assert ("5.0 times its value without K on IST EXP_C and 0.8 times its value without K on TUD flight" in text
             and "tilt_stiffness_nm end at a bound" in text)
     i_xx, i_yy, _ = vehicle.airframe.inertia_kg_m2
     assert f"IST EXP_C {(0.30 / i_xx) ** 0.5:.1f} / {(0.30 / i_yy) ** 0.5:.1f} rad/s" in text
