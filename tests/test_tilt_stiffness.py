@@ -221,3 +221,39 @@ def test_cli_fit_refuses_an_observer_or_channels_it_cannot_use_in_one_line(plant
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and message in err[0]
     assert not (tmp_path / "o").exists()
+
+
+# ------------------------------------------------------------------ the held-out study's wiring
+from aerostat_uav import attitude_skill as ats, trim_calibration  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def small_study(model):
+    """attitude_skill.study on two planted logs with different stiffnesses (about 30 s): which flight
+    each K is fitted on, and which vehicle the rows of the other flight score."""
+    logs = {k: simulate(model, tilt_steps(), true_vehicle=model.replace(
+        effects=EffectSettings(tilt_stiffness_nm=kk))).to_flightlog(rate_hz=50.0) for k, kk in (("A", 0.02), ("B", 0.01))}
+    centred = {k: fitting.prepare(log, 50.0, model.battery.voltage_v, name=k) for k, log in logs.items()}
+    causal = {k: fitting.prepare(log, 50.0, model.battery.voltage_v, name=k, causal=True) for k, log in logs.items()}
+    base = {k: fitting.fit(s, model, None, horizon_s=0.5) for k, s in centred.items()}
+    return ats.study(centred, base, logs, model, scored=causal), centred, causal
+
+
+def test_study_fits_each_stiffness_on_its_own_flight(small_study):
+    st, centred, _ = small_study
+    k_a = st["fits"][("A", ats.TILT_REFIT)].values["tilt_stiffness_nm"]
+    k_b = st["fits"][("B", ats.TILT_REFIT)].values["tilt_stiffness_nm"]
+    assert k_a > 1.5 * k_b > 0  # planted 0.02 and 0.01: a swap (fitted on the scored flight) reverses them
+    for k, kk in (("A", k_a), ("B", k_b)):
+        assert st["tilt_vehicles"][k].effects.tilt_stiffness_nm == kk
+        assert (k, ats.TILT_JOINT) in st["fits"]
+
+
+def test_study_scores_the_other_flight_with_the_fit_flights_stiffness(small_study):
+    st, centred, causal = small_study
+    row = next(r for r in st["rows"] if r["model"] == ats.ALL_TILT and r["fitted_on"] == "A"
+               and r["channel"] == "roll_deg" and r["horizon_s"] == pytest.approx(0.5))
+    assert row["scored_on"] == "B"
+    s_b = trim_calibration.excluding(causal["B"], trim_calibration.calibration_segment(centred["B"]))
+    expected = mo.score_observed(st["tilt_vehicles"]["A"], s_b, 0.5, vertical=True, valid=centred["B"].airborne)
+    assert row["skill"] == pytest.approx(expected["channels"]["roll_deg"]["skill"], rel=1e-12)
