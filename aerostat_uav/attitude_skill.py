@@ -239,15 +239,29 @@ def _rows(label, fitted_on, vehicle, s, valid, observed=False, vertical=False, k
     return out
 
 
+def _thrust_stage(preset, baseline):
+    """``preset`` with ``baseline``'s thrust-stage values only: where every attitude refit starts."""
+    return apply_parameters(preset, {p: v for p, v in baseline.values.items() if p in BASELINE_STAGES[0][0]})
+
+
+def _vertical_refit(s: LogSeries, preset):
+    """:data:`VERTICAL_REFIT`: the thrust stage with climb inflow, the vertical observer on (altitude only)."""
+    return mo.fit_observed(s, preset, BASELINE_STAGES[0][0] + ("climb_inflow_coeff",), channels=BASELINE_STAGES[0][1],
+                           horizon_s=0.5, vertical=True)
+
+
+def _all_of(preset, vert, att):
+    """The *all* vehicle: ``preset`` with the vertical refit's and the attitude refit's values."""
+    return apply_parameters(preset, {**vert.values, **att.values})
+
+
 def all_vehicle(s: LogSeries, preset, baseline):
     """The *all* vehicle fitted on ``s`` as :func:`study` fits it: the attitude stage with rate damping
     and flapping (observer) on ``baseline``'s thrust stage, and the thrust stage with climb inflow
     (vertical observer) from ``preset``. Returns ``(vehicle, attitude FitResult, thrust FitResult)``."""
-    thrust_only = apply_parameters(preset, {p: v for p, v in baseline.values.items() if p in BASELINE_STAGES[0][0]})
-    att = _refit(s, thrust_only, *REFITS["observer + rate_damping + flapping"][:3])
-    vert = mo.fit_observed(s, preset, BASELINE_STAGES[0][0] + ("climb_inflow_coeff",), channels=BASELINE_STAGES[0][1],
-                           horizon_s=0.5, vertical=True)
-    return apply_parameters(preset, {**vert.values, **att.values}), att, vert
+    att = _refit(s, _thrust_stage(preset, baseline), *REFITS["observer + rate_damping + flapping"][:3])
+    vert = _vertical_refit(s, preset)
+    return _all_of(preset, vert, att), att, vert
 
 
 def fit_tilt_stiffness(s: LogSeries, vehicle):
@@ -460,15 +474,11 @@ def study(series: dict, baselines: dict, logs: dict, preset, scored: dict | None
     centred = ({k: trim_calibration.excluding(s, segments[k]) for k, s in series.items()}
                if compare_centred else None)
     for k, s in series.items():  # every fit first: the in-sample reference needs the scored flight's own
-        thrust_only = apply_parameters(preset, {p: v for p, v in baselines[k].values.items()
-                                                if p in BASELINE_STAGES[0][0]})
+        thrust_only = _thrust_stage(preset, baselines[k])
         for label, (extra, inertia, observed, lag) in REFITS.items():
             fits[(k, label)] = _refit(differential_lag(s, lag) if lag else s, thrust_only, extra, inertia, observed)
-        # The thrust stage with climb inflow, the vertical observer on (altitude only).
-        fits[(k, VERTICAL_REFIT)] = mo.fit_observed(s, preset, BASELINE_STAGES[0][0] + ("climb_inflow_coeff",),
-                                                     channels=BASELINE_STAGES[0][1], horizon_s=0.5, vertical=True)
-        every = apply_parameters(preset, {**fits[(k, VERTICAL_REFIT)].values,
-                                          **fits[(k, "observer + rate_damping + flapping")].values})
+        fits[(k, VERTICAL_REFIT)] = _vertical_refit(s, preset)
+        every = _all_of(preset, fits[(k, VERTICAL_REFIT)], fits[(k, "observer + rate_damping + flapping")])
         if floor is not None and k in causal_full:  # the filter's variances: on the fit flight only
             gyro = with_gyro_rates(causal_full[k], logs[k])
             gyro = gyro.rates if gyro is not None else None

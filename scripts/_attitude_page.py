@@ -479,7 +479,8 @@ def _tilt_stiffness(st, cell, names, fit_keys, other) -> list[str]:
                 for k in fit_keys if (k, TILT_JOINT) in fits and (k, rdf) in fits and fits[(k, rdf)].values.get(fl)}
     joint_bounds = sorted({p for k in fit_keys if (k, TILT_JOINT) in fits for p in fits[(k, TILT_JOINT)].at_bound})
     # What the prose below rests on, checked on this run's numbers (a sentence is printed only when it holds).
-    inertia_at_bound = all("inertia_scale" in fits[(k, rdf)].at_bound for k in fit_keys if (k, rdf) in fits)
+    inertia_at_bound = all(fits[(k, rdf)].at_bound.get("inertia_scale", ("",))[0] == "upper"
+                           for k in fit_keys if (k, rdf) in fits)
     all_positive = all(x > 0 for x in ks)
     pair_cells = "; ".join(f"{names[k]} → {names[other[k]]} {c.split('_')[0]} {res[c]['angle at start']:+.2f}"
                            for (k, o), res in st["residual"].items() for c in ATT) if st.get("residual") else "n/a"

@@ -28,7 +28,6 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
-import subprocess
 import sys
 import time
 import warnings
@@ -64,15 +63,7 @@ REAL_PLANTED_NM, REAL_INERTIA_SCALE = 0.3, 3.0
 ATTITUDE = ("roll_deg", "pitch_deg", "yaw_deg")
 
 
-def git_commit() -> str:
-    try:
-        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True,
-                              check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
-
-
-def attitude_skill(vehicle, s, valid, horizons=HORIZONS_S) -> dict:
+def observed_skill(vehicle, s, valid, horizons=HORIZONS_S) -> dict:
     """{(channel, horizon): skill} of the observer's prediction (vertical too), roll and pitch."""
     out = {}
     for h in horizons:
@@ -118,14 +109,15 @@ def real_flights() -> dict:
     causal = {k: fitting.prepare(l, name=k, causal=True) for k, l in logs.items()}
     segments = {k: trim_calibration.calibration_segment(s) for k, s in centred.items()}
     scored = {k: trim_calibration.excluding(s, segments[k]) for k, s in causal.items()}
-    every, tilt_fit, tilted, profile, own_residual = {}, {}, {}, {}, {}
+    every, tilt_fit, tilted, profile, own_residual, inertia_bound = {}, {}, {}, {}, {}, {}
     for k, s in centred.items():
         base = fitting.fit(s, preset, None, horizon_s=0.5)
-        every[k], _, _ = ats.all_vehicle(s, preset, base)
+        every[k], att, _ = ats.all_vehicle(s, preset, base)
+        inertia_bound[k] = att.at_bound.get("inertia_scale", ("",))[0] == "upper"
         tilt_fit[k] = ats.fit_tilt_stiffness(s, every[k])
         tilted[k] = apply_parameters(every[k], tilt_fit[k].values)
         # In sample: the fit flight's own windows after its calibration segment, K fixed on a grid.
-        profile[k] = {kk: attitude_skill(apply_parameters(every[k], {"tilt_stiffness_nm": kk}), scored[k],
+        profile[k] = {kk: observed_skill(apply_parameters(every[k], {"tilt_stiffness_nm": kk}), scored[k],
                                          centred[k].airborne, (0.25, 0.5)) for kk in K_GRID_NM}
         # The residual's tilt correlation on the fit flight's own windows: the candidate seen without the other flight.
         own_residual[k] = ats.residual_correlations(every[k], scored[k], centred[k].airborne)
@@ -134,17 +126,17 @@ def real_flights() -> dict:
     for k in FLIGHTS:
         o = next(x for x in FLIGHTS if x != k)
         for label, v in (("all", every[k]), ("all + tilt_stiffness", tilted[k])):
-            held[(k, label, "navdata")] = attitude_skill(v, scored[o], centred[o].airborne)
+            held[(k, label, "navdata")] = observed_skill(v, scored[o], centred[o].airborne)
     mocap_log, mocap = mocap_attitude_log(logs["TUD"])
     if mocap_log is not None:
         c_ot = fitting.prepare(mocap_log, name="TUD, OptiTrack attitude", causal=True)
         s_ot = trim_calibration.excluding(c_ot, segments["TUD"])
         for k in FLIGHTS:  # the TUD-fitted vehicle scored on its own flight: in sample, labelled so
             for label, v in (("all", every[k]), ("all + tilt_stiffness", tilted[k])):
-                held[(k, label, "mocap" if k != "TUD" else "mocap, in sample")] = attitude_skill(
+                held[(k, label, "mocap" if k != "TUD" else "mocap, in sample")] = observed_skill(
                     v, s_ot, centred["TUD"].airborne)
     return {"every": every, "tilt_fit": tilt_fit, "tilted": tilted, "profile": profile, "held": held,
-            "own_residual": own_residual,
+            "own_residual": own_residual, "inertia_bound": inertia_bound,
             "mocap": mocap, "segments": {k: (float(centred[k].t[a] - centred[k].t[0]),
                                             float(centred[k].t[b - 1] - centred[k].t[0]))
                                         for k, (a, b) in segments.items()}}
@@ -316,10 +308,7 @@ def render(r, rows, seconds, commit) -> str:
           + ". The real flights' K is "
           + ("positive on both" if all(r["tilt_fit"][k].values[P] > 0 for k in keys) else "not positive on both")
           + ", with the inertia of the *all* vehicle "
-          + ("at its upper bound on both" if all(
-              x.airframe.inertia_kg_m2[0] >= (1 - fitting.BOUND_RTOL) * fitting.PARAMETERS["inertia_scale"].upper
-              * presets.get("ardrone2_measured").airframe.inertia_kg_m2[0] for x in r["every"].values())
-             else "not at its bound on both")
+          + ("at its upper bound on both" if all(r["inertia_bound"].values()) else "not at its upper bound on both")
           + " (docs/validation.md §5). One reading fits that, and these flights do not test it further: the fit "
           "needs that inertia to weaken the model's answer to the fast PWM differences, and K gives back its "
           "answer to the slow, tilt-following ones. Read K as the slow part of the airframe's answer to its "
@@ -336,7 +325,7 @@ def main():
     r = real_flights()
     rows = planted()
     seconds = time.perf_counter() - t0
-    write_text_atomic(OUT, render(r, rows, seconds, git_commit()), overwrite=True)
+    write_text_atomic(OUT, render(r, rows, seconds, aes.git_commit()), overwrite=True)
     print(f"wrote {OUT.relative_to(ROOT)} in {seconds:.1f} s")
 
 

@@ -16,16 +16,15 @@ import types
 import warnings
 
 import numpy as np
-import pandas as pd
 import pytest
 
 import aerostat_uav as au
 from aerostat_uav import attitude_estimate as ae, fitting, moment_observer as mo
 from aerostat_uav.constants import G0
-from aerostat_uav.fitting import LogSeries
 from aerostat_uav.logs import LogWarning
 from aerostat_uav.logs.datapaths import load_flight
 from aerostat_uav.validation import ParameterError
+from sensor_logs import grid_series, sensor_log
 
 DT = 0.01
 K_TRUE = (0.55, 0.45)  # planted gains, roll and pitch [1/s]
@@ -34,17 +33,8 @@ M_MEAN = int(round(ae.TILT_MEAN_S / DT))  # samples of the tilt's trailing mean 
 
 
 def _series(n, *, roll=0.0, pitch=0.0, rates=None, airborne=None, t=None):
-    """A minimal causal LogSeries on a 100 Hz grid (angles [rad], scalars broadcast)."""
-    t = np.arange(n) * DT if t is None else t
-    full = lambda v: np.broadcast_to(np.asarray(v, float), (n,)).copy()  # noqa: E731
-    roll, pitch = full(roll), full(pitch)
-    return LogSeries(name="synthetic", dt=DT, t=t, pwm=np.zeros((n, 4)), battery_v=np.full(n, 11.1),
-                     measured={"altitude_m": np.full(n, 0.5), "roll_deg": np.degrees(roll),
-                               "pitch_deg": np.degrees(pitch)},
-                     roll=roll, pitch=pitch, yaw=np.zeros(n),
-                     rates=np.zeros((n, 3)) if rates is None else np.asarray(rates, float),
-                     vz=np.zeros(n), airborne=np.ones(n, bool) if airborne is None else np.asarray(airborne, bool),
-                     has_battery=False, causal=True)
+    """A minimal causal LogSeries on a 100 Hz grid, roll and pitch measured too."""
+    return grid_series(n, DT, roll=roll, pitch=pitch, rates=rates, airborne=airborne, t=t, angles_measured=True)
 
 
 def _static_force(phi, theta):
@@ -52,13 +42,7 @@ def _static_force(phi, theta):
     return (G0 * np.sin(theta), -G0 * np.sin(phi) * np.cos(theta), -G0 * np.cos(phi) * np.cos(theta))
 
 
-def _log(t, fx, fy, fz, gyro_x=None, gyro_y=None):
-    n = len(t)
-    b = lambda v: np.broadcast_to(np.asarray(v, float), (n,)).copy()  # noqa: E731
-    cols = {"t_s": t, "acc_x_mps2": b(fx), "acc_y_mps2": b(fy), "acc_z_mps2": b(fz)}
-    if gyro_x is not None:
-        cols |= {"gyro_x_dps": b(gyro_x), "gyro_y_dps": b(gyro_y)}
-    return types.SimpleNamespace(data=pd.DataFrame(cols))
+_log = sensor_log
 
 
 # --- accelerometer_tilt ----------------------------------------------------------------------

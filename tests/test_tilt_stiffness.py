@@ -15,9 +15,12 @@ import numpy as np
 import pytest
 
 import aerostat_uav as au
-from aerostat_uav import plant, tilt_stiffness
+from aerostat_uav import attitude_skill as ats, fitting, moment_observer as mo, plant, tilt_stiffness, trim_calibration
+from aerostat_uav.cli import main
 from aerostat_uav.fitting import PARAMETERS, apply_parameters
+from aerostat_uav.logs.reader import write_log
 from aerostat_uav.params import EffectSettings
+from aerostat_uav.scenario import simulate, tilt_steps
 from aerostat_uav.validation import ParameterError
 
 
@@ -102,8 +105,6 @@ def test_off_by_default_and_zero_changes_nothing():
 
 
 # ------------------------------------------------------------------ planted logs
-from aerostat_uav import fitting, moment_observer as mo  # noqa: E402
-from aerostat_uav.scenario import simulate, tilt_steps  # noqa: E402
 
 PLANTED_NM = 0.02  # 3.4 rad/s² per rad on the pendulum roll inertia: the loop still flies it
 ATTITUDE = ("roll_deg", "pitch_deg", "yaw_deg")
@@ -182,8 +183,6 @@ def test_with_the_observer_an_inertia_error_reads_as_a_stiffness(model, factor, 
 
 
 # ------------------------------------------------------------------ the CLI: fit with the observer
-from aerostat_uav.cli import main  # noqa: E402
-from aerostat_uav.logs.reader import write_log  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -224,7 +223,6 @@ def test_cli_fit_refuses_an_observer_or_channels_it_cannot_use_in_one_line(plant
 
 
 # ------------------------------------------------------------------ the held-out study's wiring
-from aerostat_uav import attitude_skill as ats, trim_calibration  # noqa: E402
 
 
 @pytest.fixture(scope="module")

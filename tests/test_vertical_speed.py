@@ -19,7 +19,6 @@ import types
 import warnings
 
 import numpy as np
-import pandas as pd
 import pytest
 from scipy.signal import savgol_filter
 from scipy.spatial.transform import Rotation
@@ -27,11 +26,11 @@ from scipy.spatial.transform import Rotation
 import aerostat_uav as au
 from aerostat_uav import fitting, moment_observer as mo, vertical_speed as vsp
 from aerostat_uav.constants import G0
-from aerostat_uav.fitting import LogSeries
 from aerostat_uav.fitting import series as fs
 from aerostat_uav.logs import LogWarning
 from aerostat_uav.logs.datapaths import load_flight
 from aerostat_uav.validation import ParameterError
+from sensor_logs import grid_series, sensor_log
 from aerostat_uav.vertical_speed import VerticalNoise
 
 DT = 0.01
@@ -39,22 +38,12 @@ NOISE = VerticalNoise(1e-4, 1e-2, 1e-4)
 
 
 def _series(n, *, altitude=None, vz=None, roll=0.0, pitch=0.0, yaw=0.0, airborne=None, causal=True, t=None):
-    """A minimal causal LogSeries on a 100 Hz grid (angles [rad], scalars broadcast)."""
-    t = np.arange(n) * DT if t is None else t
-    full = lambda v: np.broadcast_to(np.asarray(v, float), (n,)).copy()  # noqa: E731
-    alt = np.full(n, 0.5) if altitude is None else np.asarray(altitude, float)
-    return LogSeries(name="synthetic", dt=DT, t=t, pwm=np.zeros((n, 4)), battery_v=np.full(n, 11.1),
-                     measured={"altitude_m": alt}, roll=full(roll), pitch=full(pitch), yaw=full(yaw),
-                     rates=np.zeros((n, 3)), vz=np.zeros(n) if vz is None else np.asarray(vz, float),
-                     airborne=np.ones(n, bool) if airborne is None else np.asarray(airborne, bool),
-                     has_battery=False, causal=causal)
+    """A minimal LogSeries on a 100 Hz grid (causal unless told), the altitude measured."""
+    return grid_series(n, DT, altitude=altitude, vz=vz, roll=roll, pitch=pitch, yaw=yaw, airborne=airborne,
+                       causal=causal, t=t)
 
 
-def _log(t, fx, fy, fz):
-    n = len(t)
-    b = lambda v: np.broadcast_to(np.asarray(v, float), (n,)).copy()  # noqa: E731
-    return types.SimpleNamespace(data=pd.DataFrame({"t_s": t, "acc_x_mps2": b(fx), "acc_y_mps2": b(fy),
-                                                    "acc_z_mps2": b(fz)}))
+_log = sensor_log
 
 
 # --- world_up_acceleration: analytic ---------------------------------------------------------

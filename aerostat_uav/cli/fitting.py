@@ -38,37 +38,34 @@ def _metrics_rows(label, vehicle, series, horizons):
     return rows
 
 
-def parse_parameters(text: str | None):
-    """``--parameters a,b,c`` → a tuple of registry names (None: the staged baseline)."""
-    from ..fitting import PARAMETERS
-
+def _name_list(text: str | None, option: str, allowed, what: str):
+    """``OPTION a,b,c`` → a tuple of names from ``allowed`` (None when the option is not given);
+    one line naming the option and what is allowed for an empty list, an unknown or a repeated name."""
     if text is None:
         return None
     names = tuple(n.strip() for n in text.split(",") if n.strip())
     if not names:
-        raise UsageError(f"--parameters is empty: allowed a comma-separated list of {', '.join(PARAMETERS)}")
+        raise UsageError(f"{option} is empty: allowed a comma-separated list of {', '.join(allowed)}")
     for n in names:
-        if n not in PARAMETERS:
-            raise UsageError(f"--parameters: unknown parameter {n!r}: allowed {', '.join(PARAMETERS)}")
+        if n not in allowed:
+            raise UsageError(f"{option}: unknown {what} {n!r}: allowed {', '.join(allowed)}")
     if len(set(names)) != len(names):
-        raise UsageError(f"--parameters names a parameter twice: {text!r}")
+        raise UsageError(f"{option} names a {what} twice: {text!r}")
     return names
+
+
+def parse_parameters(text: str | None):
+    """``--parameters a,b,c`` → a tuple of registry names (None: the staged baseline)."""
+    from ..fitting import PARAMETERS
+
+    return _name_list(text, "--parameters", PARAMETERS, "parameter")
 
 
 def parse_channels(text: str | None):
     """``--channels a,b`` → a tuple of fitted channels (None: every channel a log has)."""
     from ..fitting import CHANNELS
 
-    if text is None:
-        return None
-    names = tuple(n.strip() for n in text.split(",") if n.strip())
-    bad = [n for n in names if n not in CHANNELS]
-    if not names or bad:
-        raise UsageError(f"--channels: {'unknown channel ' + repr(bad[0]) if bad else 'empty'}: allowed a "
-                         f"comma-separated list of {', '.join(CHANNELS)}")
-    if len(set(names)) != len(names):
-        raise UsageError(f"--channels names a channel twice: {text!r}")
-    return names
+    return _name_list(text, "--channels", CHANNELS, "channel")
 
 
 def bound_lines(result) -> list[str]:
@@ -191,7 +188,8 @@ def cmd_validate(args) -> int:
     # centred derivative of ``fit`` would see 0.1 s past the start and flatter the skill).
     series = prepare(log, battery_v=vehicle.battery.voltage_v, name=log.meta["file"], causal=True)
     if args.start_vz == "accelerometer":
-        from ..vertical_speed import ACCELEROMETER_COLUMNS, DEFAULT_NOISE, with_accelerometer_vz
+        from ..logs.format import ACCELEROMETER_COLUMNS
+        from ..vertical_speed import DEFAULT_NOISE, with_accelerometer_vz
 
         aided = with_accelerometer_vz(series, log, DEFAULT_NOISE)
         if aided is None:
